@@ -26,12 +26,12 @@ NON-FINITE-VALUE (or INVALID-ARGUMENT for non-reals) naming NAME and WHERE."
 
 (defun monotonic-microseconds ()
   "Microseconds on a monotonic clock (CLOCK_MONOTONIC), as an integer."
-  (multiple-value-bind (sec nsec) (sb-unix:clock-gettime sb-unix:clock-monotonic)
+  (multiple-value-bind (sec nsec) (sb-unix::clock-gettime 1) ; CLOCK_MONOTONIC on Linux
     (+ (* sec 1000000) (floor nsec 1000))))
 
 (defun monotonic-seconds ()
   "Seconds on a monotonic clock, as a DOUBLE-FLOAT."
-  (multiple-value-bind (sec nsec) (sb-unix:clock-gettime sb-unix:clock-monotonic)
+  (multiple-value-bind (sec nsec) (sb-unix::clock-gettime 1) ; CLOCK_MONOTONIC on Linux
     (+ sec (* nsec 1d-9))))
 
 ;;; Event logging.  Plans emit structured events (task start/end, failures,
