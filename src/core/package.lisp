@@ -12,4 +12,5 @@
    #:finite-real-p #:check-finite #:ensure-double
    #:monotonic-seconds #:monotonic-microseconds
    #:*log-stream* #:*log-level* #:log-event #:with-log-file
-   #:*event-sinks* #:emit-event))
+   #:*event-sinks* #:emit-event
+   #:bad-command-line #:parse-command-line #:write-json-file #:percentile #:script-args))

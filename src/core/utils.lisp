@@ -122,3 +122,78 @@ the binding (tasks of the plan language inherit it)."
   (let ((p (gensym)))
     `(let ((,p ,path))
        (if ,p (call-with-log-file ,p (lambda () ,@body)) (progn ,@body)))))
+
+;;; Command lines for scripts and benchmarks.
+
+(define-condition bad-command-line (assembly-error)
+  ((argument :initarg :argument :reader bad-command-line-argument)
+   (reason :initarg :reason :reader bad-command-line-reason))
+  (:report (lambda (c s)
+             (format s "Bad command line at ~S: ~A"
+                     (bad-command-line-argument c) (bad-command-line-reason c))))
+  (:documentation "A script was given an unknown option or a bad value."))
+
+(defun parse-command-line (args spec)
+  "Parse the list of strings ARGS against SPEC, a list of (NAME KIND DEFAULT)
+where NAME is a keyword (option --name), KIND is :flag, :integer, :real,
+:string or a list of allowed strings (returned as keywords).  Returns a plist
+NAME → value with defaults filled in and, as a second value, the positional
+arguments.  Signals BAD-COMMAND-LINE on unknown options or bad values."
+  (let ((result (loop for (name nil default) in spec append (list name default)))
+        (positional '()))
+    (loop while args
+          do (let* ((arg (pop args)))
+               (if (and (> (length arg) 2) (string= "--" arg :end2 2))
+                   (let* ((key (intern (string-upcase (subseq arg 2)) :keyword))
+                          (entry (assoc key spec)))
+                     (unless entry
+                       (error 'bad-command-line :argument arg :reason
+                              (format nil "unknown option; known: ~{--~(~A~)~^ ~}"
+                                      (mapcar #'first spec))))
+                     (let ((kind (second entry)))
+                       (if (eq kind :flag)
+                           (setf (getf result key) t)
+                           (let ((v (or (pop args)
+                                        (error 'bad-command-line :argument arg
+                                                               :reason "needs a value"))))
+                             (setf (getf result key)
+                                   (parse-option-value arg v kind))))))
+                   (push arg positional))))
+    (values result (nreverse positional))))
+
+(defun parse-option-value (arg v kind)
+  (flet ((bad (why) (error 'bad-command-line :argument (format nil "~A ~A" arg v)
+                                             :reason why)))
+    (etypecase kind
+      ((eql :string) v)
+      ((eql :integer) (handler-case (parse-integer v)
+                        (error () (bad "not an integer"))))
+      ((eql :real) (let ((x (let ((*read-eval* nil))
+                              (ignore-errors (read-from-string v)))))
+                     (if (realp x) (ensure-double x) (bad "not a number"))))
+      (list (if (member v kind :test #'string-equal)
+                (intern (string-upcase v) :keyword)
+                (bad (format nil "expected one of ~{~A~^, ~}" kind)))))))
+
+(defun write-json-file (path plist)
+  "Write the plist PLIST (keys keywords, values numbers, strings, lists or
+nested plists) to PATH as one JSON object."
+  (with-open-file (out path :direction :output :if-exists :supersede
+                            :if-does-not-exist :create)
+    (%json-object plist out)
+    (terpri out))
+  path)
+
+(defun percentile (values p)
+  "The P-th percentile (0–100) of the real sequence VALUES, nearest rank."
+  (let* ((v (sort (map 'vector #'identity values) #'<))
+         (n (length v)))
+    (if (zerop n) 0
+        (aref v (min (1- n) (max 0 (1- (ceiling (* n (/ p 100))))))))))
+
+(defun script-args ()
+  "The command-line arguments a script was given: those after
+--end-toplevel-options (see scripts/bench), or after the script name."
+  (let ((argv sb-ext:*posix-argv*))
+    (or (rest (member "--end-toplevel-options" argv :test #'string=))
+        '())))
