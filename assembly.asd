@@ -94,8 +94,9 @@
   :pathname "src/platform/"
   :serial t
   :components ((:file "package")
+               (:file "wrench")
                (:file "protocol")
-               (:file "wrench")))
+               (:file "logging")))
 
 (defsystem "assembly/sim"
   :description "The embedded simulated robot with a wrench sensor model."
