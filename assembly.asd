@@ -23,6 +23,7 @@
   :components ((:file "package")
                (:file "vectors")
                (:file "quaternions")
+               (:file "rotations")
                (:file "poses")))
 
 (defsystem "assembly/fluents"
@@ -119,6 +120,7 @@
                (:file "trajectories")
                (:file "classifiers")
                (:file "voting")
+               (:file "cop-search")
                (:file "touch")
                (:file "push-adjust")
                (:file "airplane")

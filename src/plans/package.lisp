@@ -1,0 +1,32 @@
+;;;; The assembly procedures: touch (object pose adjustment, thesis §3.3),
+;;;; push-adjust (end-effector pose adjustment, thesis §3.2), the offset
+;;;; classifiers and voters they use, trajectories, the airplane scene and
+;;;; the batch experiments of thesis chapter 4.
+
+(defpackage #:assembly.plans
+  (:use #:cl #:assembly.core #:assembly.transforms)
+  (:documentation "Force-sensitive assembly procedures on any ROBOT backend:
+TOUCH and UPDATE-OBJECT-POSITION correct believed object poses by contact;
+PUSH-ADJUST corrects the gripper while pushing a held part onto its target,
+with the thesis' heuristic classifier and better methods (centre of
+pressure, sequential voting, spiral search).  Pure parts (classifiers,
+voters, trajectories) need no robot.")
+  (:export
+   ;; trajectories
+   #:make-linear-trajectory #:shift-trajectory #:respace-trajectory
+   #:adjust-trajectory-against-offset #:trajectory-goal #:offset-class-vector
+   #:spiral-offsets
+   ;; classifiers
+   #:+offset-classes+ #:heuristic-classify #:%heuristic-from-components
+   #:axis-mapping #:axis-mapping-p #:axis-mapping-indices #:axis-mapping-signs #:make-axis-mapping #:axis-mapping-from-orientation
+   #:task-frame-components #:task-wrench #:make-task-wrench #:task-wrench-p
+   #:task-wrench-fx #:task-wrench-fy #:task-wrench-fz
+   #:task-wrench-tx #:task-wrench-ty #:task-wrench-tz
+   #:wrench->task-wrench #:average-task-wrenches
+   #:centre-of-pressure #:cop-offset-estimate #:cop-classify #:classify-wrench
+   #:vector->offset-class
+   ;; voting
+   #:voter #:make-dominance-voter #:make-plurality-voter #:make-bayes-voter
+   #:voter-add #:voter-reset #:voter-total #:voter-counts #:voter-posterior
+   ;; bracketing step search (centre-of-pressure method)
+   #:cop-search #:make-cop-search #:cop-search-next #:cop-search-correction))
