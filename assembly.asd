@@ -105,11 +105,10 @@
   :pathname "src/sim/"
   :serial t
   :components ((:file "package")
+               (:file "rng")
+               (:file "clock")
                (:file "sensor-model")
-               (:file "world")
-               (:file "gripper")
-               (:file "robot")
-               (:file "process-module")))
+               (:file "presets")))
 
 (defsystem "assembly/plans"
   :description "Touch, push-adjust, classifiers, trajectories and the airplane."

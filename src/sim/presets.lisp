@@ -1,0 +1,78 @@
+;;;; Named configurations of the simulated robot: the sensor, the wrist
+;;;; coupling between the commanded (kinematic) wrist and the dynamic hand,
+;;;; friction and the grasp.  Scripts offer them as --sensor ideal|realistic.
+
+(in-package #:assembly.sim)
+
+(defstruct (wrist-config (:constructor %make-wrist-config))
+  "How the dynamic hand hangs on the kinematic wrist.  MODE :SPRING (a 6-DOF
+spring/damper) or :RIGID.  Stiffness in N/m and N·m/rad; DAMPING-RATIO the
+fraction of critical damping for the hand's mass and inertia."
+  (mode :spring :type (member :spring :rigid))
+  (linear-stiffness 1500d0 :type double-float)
+  (angular-stiffness 200d0 :type double-float)
+  (damping-ratio 0.7d0 :type double-float))
+
+(defun make-wrist-config (&key (mode :spring) (linear-stiffness 1500)
+                            (angular-stiffness 200) (damping-ratio 0.7))
+  "A WRIST-CONFIG, arguments checked (positive stiffnesses, damping ratio ≥ 0)."
+  (unless (member mode '(:spring :rigid))
+    (error 'invalid-argument :name 'mode :value mode :expected ":SPRING or :RIGID"))
+  (flet ((pos (v n) (let ((d (check-finite v n 'make-wrist-config)))
+                      (unless (plusp d)
+                        (error 'invalid-argument :name n :value v :expected "a positive real"))
+                      d)))
+    (%make-wrist-config :mode mode
+                        :linear-stiffness (pos linear-stiffness 'linear-stiffness)
+                        :angular-stiffness (pos angular-stiffness 'angular-stiffness)
+                        :damping-ratio (let ((z (check-finite damping-ratio 'damping-ratio)))
+                                         (when (minusp z)
+                                           (error 'invalid-argument :name 'damping-ratio
+                                                                    :value damping-ratio
+                                                                    :expected "≥ 0"))
+                                         z))))
+
+(defparameter +sensor-presets+
+  '(:ideal
+    (:sensor (:rate-hz 500)
+     :wrist (:mode :spring :linear-stiffness 20000 :angular-stiffness 1000
+             :damping-ratio 0.9)
+     :friction 0.5 :grasp-slip-force nil)
+    :realistic
+    (:sensor (:rate-hz 125 :lowpass-hz 5 :force-noise 0.05 :torque-noise 0.002
+              :force-drift 0.01 :torque-drift 0.0005 :latency 0.01
+              :stutter-probability 0.002 :stutter-frames 3)
+     :wrist (:mode :spring :linear-stiffness 1500 :angular-stiffness 200
+             :damping-ratio 0.7)
+     :friction 0.5 :grasp-slip-force 15))
+  "The named configurations, as data (keyword → plist of initargs):
+
+ | preset     | rate   | low-pass | noise F / T         | bias drift            | latency | stutter          | wrist (k lin / k rot / ζ)        | friction | grasp slips above |
+ |------------|--------|----------|---------------------|-----------------------|---------|------------------|----------------------------------|----------|-------------------|
+ | :ideal     | 500 Hz | none     | 0 / 0               | 0                     | 0       | none             | 20000 N/m / 1000 N·m/rad / 0.9   | 0.5      | never             |
+ | :realistic | 125 Hz | 5 Hz     | 0.05 N / 2 mN·m     | 0.01 N/√s, 0.5 mN·m/√s | 10 ms   | 0.2 % of frames, mean 3 frames | 1500 N/m / 200 N·m/rad / 0.7 | 0.5 | 15 N along the tool axis |
+
+The :realistic wrist is the Cartesian stiffness the thesis' LWR-4+ joint
+impedance (§4.3.1: 500…200 per joint) gives at the gripper, roughly.")
+
+(defun %preset (name)
+  (or (getf +sensor-presets+ name)
+      (error 'invalid-argument :name 'sensor :value name
+                               :expected (format nil "one of ~{~S~^, ~}"
+                                                 (loop for (k) on +sensor-presets+ by #'cddr
+                                                       collect k)))))
+
+(defun sensor-preset (name &rest overrides)
+  "The SENSOR-CONFIG of the preset NAME (:IDEAL or :REALISTIC), with the
+initargs of MAKE-SENSOR-CONFIG in OVERRIDES replacing the preset's (e.g.
+:DEATH-TIME 1.5).  Signals INVALID-ARGUMENT for an unknown NAME."
+  (apply #'make-sensor-config (append overrides (getf (%preset name) :sensor))))
+
+(defun wrist-preset (name &rest overrides)
+  "The WRIST-CONFIG of the preset NAME, with MAKE-WRIST-CONFIG initargs in
+OVERRIDES replacing the preset's."
+  (apply #'make-wrist-config (append overrides (getf (%preset name) :wrist))))
+
+(defun preset-value (name key)
+  "The preset NAME's value for KEY (:FRICTION, :GRASP-SLIP-FORCE)."
+  (getf (%preset name) key))

@@ -1,0 +1,207 @@
+;;;; Tests of the simulated robot: RNG, clock, sensor model, presets, and
+;;;; (with the physics) the gripper, the motions and injected faults.
+
+(defpackage #:assembly.tests.sim
+  (:use #:cl #:fiveam #:assembly.sim)
+  (:import-from #:assembly.tests #:approx= #:with-timeout-and-leak-check))
+
+(in-package #:assembly.tests.sim)
+
+(def-suite sim :in assembly.tests:all :description "The simulated robot.")
+(in-suite sim)
+
+;;; Helpers: run a sensor model over a synthetic input and collect frames.
+
+(defun collect-frames (config input-fn &key (seconds 1d0) (dt 1d-3) (seed 7))
+  "Feed CONFIG's model INPUT-FN(time) → 6-vector every DT for SECONDS; return
+the published frames as a list of (stamp . vector), oldest first."
+  (let* ((frames '())
+         (model (make-sensor-model config :seed seed
+                                          :sink (lambda (s v) (push (cons s v) frames)))))
+    (loop for i from 1 to (round seconds dt)
+          do (sensor-feed model (* i dt) (funcall input-fn (* i dt))))
+    (values (nreverse frames) model)))
+
+(defun constant-input (&rest values)
+  (let ((v (apply #'make-wrench-vector values)))
+    (lambda (time) (declare (ignore time)) v)))
+
+(defun mean (xs) (/ (reduce #'+ xs) (max 1 (length xs))))
+(defun sd (xs) (let ((m (mean xs)))
+                 (sqrt (/ (reduce #'+ (mapcar (lambda (x) (expt (- x m) 2)) xs))
+                          (max 1 (1- (length xs)))))))
+
+;;; RNG
+
+(test rng.same-seed-same-sequence
+  (let ((a (make-rng 123)) (b (make-rng 123)) (c (make-rng 124)) (d (make-rng 123 1)))
+    (let ((sa (loop repeat 50 collect (rng-next-u64 a)))
+          (sb (loop repeat 50 collect (rng-next-u64 b)))
+          (sc (loop repeat 50 collect (rng-next-u64 c)))
+          (sd (loop repeat 50 collect (rng-next-u64 d))))
+      (is (equal sa sb))
+      (is (not (equal sa sc)))
+      (is (not (equal sa sd)) "streams of one seed are independent"))))
+
+(test rng.known-first-draws
+  ;; pins the algorithm: a change of generator would silently change every trace
+  (let ((r (make-rng 42)))
+    (is (= 13583771085161268 (rng-next-u64 r)))))
+
+(test rng.gaussian-moments
+  (let* ((r (make-rng 5))
+         (xs (loop repeat 20000 collect (rng-gaussian r 1d0 2d0))))
+    (is (approx= 1d0 (mean xs) 0.06d0))
+    (is (approx= 2d0 (sd xs) 0.06d0))
+    (is (every (lambda (u) (and (<= 0d0 u) (< u 1d0)))
+               (loop repeat 1000 collect (rng-uniform r))))))
+
+(test rng.bad-seed
+  (signals assembly.core:invalid-argument (make-rng 1.5))
+  (signals assembly.core:invalid-argument (make-rng "x")))
+
+;;; Clock
+
+(test clock.advance-and-pace
+  (let ((c (make-sim-clock)))
+    (is (= 0d0 (clock-now c)))
+    (clock-advance c 0.25d0)
+    (is (approx= 0.25d0 (clock-now c)))
+    (is (null (clock-pace c)) "unpaced clock never blocks"))
+  (let ((c (make-sim-clock :real-time-factor 10))
+        (start (assembly.core:monotonic-seconds)))
+    (clock-pace c)                      ; sets the anchor
+    (clock-advance c 0.5d0)             ; 0.5 s simulated = 50 ms wall at 10x
+    (clock-pace c)
+    (is (>= (- (assembly.core:monotonic-seconds) start) 0.045d0))
+    (is (< (- (assembly.core:monotonic-seconds) start) 0.5d0)))
+  (signals assembly.core:invalid-argument (make-sim-clock :real-time-factor -1))
+  (signals assembly.core:invalid-argument (make-sim-clock :real-time-factor 0)))
+
+;;; Sensor model
+
+(test sensor.publishes-at-its-rate
+  (dolist (rate '(125 500 100))
+    (let ((frames (collect-frames (make-sensor-config :rate-hz rate)
+                                  (constant-input 0 0 1) :seconds 2d0)))
+      ;; the first frame is due one period after the start: 2 s × rate
+      (is (= (length frames) (* 2 rate)) "~D Hz gave ~D frames in 2 s"
+          rate (length frames))
+      (let ((gaps (loop for (a b) on frames while b collect (- (car b) (car a)))))
+        (is (every (lambda (g) (approx= g (/ 1d0 rate) 1d-9)) gaps))))))
+
+(test sensor.ideal-is-exact
+  (let ((frames (collect-frames (sensor-preset :ideal) (constant-input 1 -2 3 0.1d0 -0.2d0 0.3d0))))
+    (is (every (lambda (f) (equalp (cdr f) (make-wrench-vector 1 -2 3 0.1d0 -0.2d0 0.3d0)))
+               frames))))
+
+(test sensor.lowpass-step-response
+  ;; first-order 5 Hz: time constant 1/(2π·5) ≈ 31.8 ms → 63.2 % after τ
+  (let* ((tau (/ 1d0 (* 2 pi 5)))
+         (frames (collect-frames (make-sensor-config :rate-hz 1000 :lowpass-hz 5)
+                                 (lambda (time) (make-wrench-vector 0 0 (if (>= time 0.1d0) 10 0)))
+                                 :seconds 0.5d0))
+         (at (lambda (time) (aref (cdr (find-if (lambda (f) (>= (car f) (- time 1d-9))) frames)) 2))))
+    (is (approx= 0d0 (funcall at 0.099d0) 1d-12))
+    (is (approx= 6.32d0 (funcall at (+ 0.1d0 tau)) 0.15d0))
+    (is (approx= 10d0 (funcall at 0.45d0) 0.05d0))))
+
+(test sensor.latency-delays-a-step
+  (let* ((frames (collect-frames (make-sensor-config :rate-hz 1000 :latency 0.01)
+                                 (lambda (time) (make-wrench-vector 0 0 (if (>= time 0.2d0) 1 0)))))
+         (first-seen (car (find-if (lambda (f) (> (aref (cdr f) 2) 0.5d0)) frames))))
+    (is (approx= 0.21d0 first-seen 1.5d-3) "step at 0.2 s first seen at ~F" first-seen)))
+
+(test sensor.noise-has-configured-sd
+  (let* ((frames (collect-frames (make-sensor-config :rate-hz 1000 :force-noise 0.05
+                                                     :torque-noise 0.002)
+                                 (constant-input 0 0 5) :seconds 4d0))
+         (fz (mapcar (lambda (f) (aref (cdr f) 2)) frames))
+         (tx (mapcar (lambda (f) (aref (cdr f) 3)) frames)))
+    (is (approx= 5d0 (mean fz) 0.01d0))
+    (is (approx= 0.05d0 (sd fz) 0.005d0))
+    (is (approx= 0.002d0 (sd tx) 0.0002d0))))
+
+(test sensor.bias-drifts-as-random-walk
+  ;; a random walk of intensity D has sd D·√t after t seconds: over many
+  ;; seeds the spread of the final bias matches
+  (let ((finals (loop for seed from 1 to 60
+                      collect (let ((frames (collect-frames
+                                             (make-sensor-config :rate-hz 125 :force-drift 0.1)
+                                             (constant-input 0 0 0) :seconds 4d0 :seed seed)))
+                                (aref (cdr (car (last frames))) 0)))))
+    (is (approx= 0.2d0 (sd finals) 0.06d0) "sd after 4 s was ~F" (sd finals))
+    (is (approx= 0d0 (mean finals) 0.08d0))))
+
+(test sensor.stutter-drops-frames
+  (multiple-value-bind (frames model)
+      (collect-frames (make-sensor-config :rate-hz 125 :stutter-probability 0.05
+                                          :stutter-frames 4)
+                      (constant-input 0 0 1) :seconds 8d0)
+    (let ((gaps (loop for (a b) on frames while b collect (- (car b) (car a)))))
+      (is (plusp (sensor-model-dropped model)))
+      (is (= 1000 (+ (length frames) (sensor-model-dropped model))) "every due frame counted")
+      (is (some (lambda (g) (> g (* 2.5 (/ 1d0 125)))) gaps) "bursts of several frames")
+      ;; ~ p·L/(1+p·(L−1)) of frames lost: 0.05·4/1.15 ≈ 17 %
+      (is (< 0.08 (/ (sensor-model-dropped model) 1000) 0.3)))))
+
+(test sensor.dies-at-death-time
+  (multiple-value-bind (frames model)
+      (collect-frames (make-sensor-config :rate-hz 125 :death-time 0.5)
+                      (constant-input 0 0 1))
+    (is (every (lambda (f) (< (car f) 0.5d0)) frames))
+    (is (approx= 0.496d0 (car (car (last frames))) 1d-6))
+    (is (sensor-dead-p model 0.6d0))
+    (is (not (sensor-dead-p model 0.4d0)))))
+
+(test sensor.kill-silences
+  (let* ((frames '())
+         (model (make-sensor-model (make-sensor-config :rate-hz 100)
+                                   :sink (lambda (s v) (push (cons s v) frames)))))
+    (loop for i from 1 to 100 do (sensor-feed model (* i 1d-3) (make-wrench-vector)))
+    (sensor-kill model)
+    (let ((n (length frames)))
+      (loop for i from 101 to 300 do (sensor-feed model (* i 1d-3) (make-wrench-vector)))
+      (is (= n (length frames)))
+      (is (= 10 n) "frames at 10 ms … 100 ms"))))
+
+(test sensor.nan-frames-when-scheduled
+  (multiple-value-bind (frames model)
+      (collect-frames (make-sensor-config :rate-hz 100 :nan-times '(0.3d0 0.55d0))
+                      (constant-input 0 0 1))
+    (let ((bad (remove-if #'wrench-vector-finite-p frames :key #'cdr)))
+      (is (= 2 (length bad)))
+      (is (= 2 (sensor-model-nan-frames model)))
+      (is (approx= 0.3d0 (car (first bad)) 1d-6))
+      (is (approx= 0.55d0 (car (second bad)) 1d-6)))))
+
+(test sensor.same-seed-same-trace
+  (let* ((config (sensor-preset :realistic :nan-probability 0.01))
+         (input (lambda (time) (make-wrench-vector (sin time) 0 (* 3 time) 0 0.01 0))))
+    (flet ((trace-of (seed)
+             ;; bit patterns, so NaN frames compare too
+             (loop for (stamp . v) in (collect-frames config input :seconds 2d0 :seed seed)
+                   collect (cons stamp (map 'list (lambda (x)
+                                                    (list (sb-kernel:double-float-high-bits x) (sb-kernel:double-float-low-bits x)))
+                                            v)))))
+      (is (equal (trace-of 9) (trace-of 9)))
+      (is (not (equal (trace-of 9) (trace-of 10)))))))
+
+(test sensor.bad-config
+  (signals assembly.core:invalid-argument (make-sensor-config :rate-hz 0))
+  (signals assembly.core:invalid-argument (make-sensor-config :force-noise -1))
+  (signals assembly.core:invalid-argument (make-sensor-config :stutter-probability 2))
+  (signals assembly.core:non-finite-value
+    (make-sensor-config :latency sb-ext:double-float-positive-infinity))
+  (signals assembly.core:invalid-argument (sensor-preset :nonsense)))
+
+(test presets.numbers
+  (let ((r (sensor-preset :realistic)) (i (sensor-preset :ideal)))
+    (is (= 125 (sensor-config-rate-hz r)))
+    (is (= 5 (sensor-config-lowpass-hz r)))
+    (is (approx= 0.05d0 (sensor-config-force-noise r)))
+    (is (approx= 0.002d0 (sensor-config-torque-noise r)))
+    (is (approx= 0.01d0 (sensor-config-latency r)))
+    (is (= 500 (sensor-config-rate-hz i)))
+    (is (zerop (sensor-config-force-noise i)))
+    (is (= 1 (sensor-config-rate-hz (sensor-preset :ideal :rate-hz 1))) "overrides win")))
