@@ -8,6 +8,7 @@
 
 (in-package #:assembly.transforms)
 
+(declaim (inline %make-pose))
 (defstruct (pose (:constructor %make-pose (origin orientation))
                  (:conc-name %pose-)
                  (:copier nil)
@@ -16,6 +17,7 @@
   (origin *zero-vector* :type 3d-vector :read-only t)
   (orientation *identity-rotation* :type quaternion :read-only t))
 
+(declaim (inline %make-transform))
 (defstruct (transform (:constructor %make-transform (translation rotation))
                       (:conc-name %tf-)
                       (:copier nil)
@@ -124,12 +126,21 @@ is expressed in."
     (pose (values (%pose-origin tf) (%pose-orientation tf)))
     (t (%bad-argument name tf "a transform or pose"))))
 
+(defmacro %with-rotated (((rx ry rz) q v) &body body)
+  "Bind RX RY RZ to the components of the 3D-VECTOR V rotated by Q (unboxed)."
+  (let ((vv (gensym "V")))
+    `(let ((,vv ,v))
+       (multiple-value-bind (,rx ,ry ,rz) (%rotate-xyz ,q (%v-x ,vv) (%v-y ,vv) (%v-z ,vv))
+         ,@body))))
+
 (declaim (inline transform-point transform-direction))
 (defun transform-point (tf v)
   "The point V (a 3D-VECTOR) mapped by TF (a TRANSFORM, or a POSE read as
 one): ROTATION·V + TRANSLATION."
+  (%check-arg v 3d-vector "a 3d-vector")
   (multiple-value-bind (tr q) (%parts tf 'tf)
-    (v+ (rotate q v) tr)))
+    (%with-rotated ((rx ry rz) q v)
+      (%make-3d-vector (+ rx (%v-x tr)) (+ ry (%v-y tr)) (+ rz (%v-z tr))))))
 
 (defun transform-direction (tf v)
   "The direction V (a 3D-VECTOR) mapped by TF (a TRANSFORM or POSE): rotated
@@ -143,18 +154,22 @@ only, not translated (for axes, velocities, forces)."
 new POSE.  TF is a TRANSFORM or a POSE read as one."
   (%check-arg pose pose "a pose")
   (multiple-value-bind (tr q) (%parts tf 'tf)
-    (%make-pose (v+ (rotate q (%pose-origin pose)) tr)
-                (%unit (q* q (%pose-orientation pose)) 'tf))))
+    (%with-rotated ((rx ry rz) q (%pose-origin pose))
+      (%make-pose (%make-3d-vector (+ rx (%v-x tr)) (+ ry (%v-y tr)) (+ rz (%v-z tr)))
+                  (%unit (q* q (%pose-orientation pose)) 'tf)))))
 
 (defun %compose (a b)
   (multiple-value-bind (ta qa) (%parts a 'a)
     (multiple-value-bind (tb qb) (%parts b 'b)
-      (%make-transform (v+ (rotate qa tb) ta) (%unit (q* qa qb) 'transform*)))))
+      (%with-rotated ((rx ry rz) qa tb)
+        (%make-transform (%make-3d-vector (+ rx (%v-x ta)) (+ ry (%v-y ta)) (+ rz (%v-z ta)))
+                         (%unit (q* qa qb) 'transform*))))))
 
 (defun transform* (a b &rest more)
   "The composition A ∘ B ∘ MORE…: the TRANSFORM that applies the last one
 first.  Each argument is a TRANSFORM or a POSE read as one (so the pose of C
 in A is (transform* pose-of-b-in-a pose-of-c-in-b))."
+  (declare (dynamic-extent more))
   (let ((result (%compose a b)))
     (dolist (c more result)
       (setf result (%compose result c)))))
@@ -163,7 +178,8 @@ in A is (transform* pose-of-b-in-a pose-of-c-in-b))."
   "The inverse of TF (a TRANSFORM, or a POSE read as one), a TRANSFORM."
   (multiple-value-bind (tr q) (%parts tf 'tf)
     (let ((qi (%conjugate q)))
-      (%make-transform (v-neg (rotate qi tr)) qi))))
+      (%with-rotated ((rx ry rz) qi tr)
+        (%make-transform (%make-3d-vector (- rx) (- ry) (- rz)) qi)))))
 
 ;;; Convenience.
 

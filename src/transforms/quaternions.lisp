@@ -7,6 +7,7 @@
 
 (in-package #:assembly.transforms)
 
+(declaim (inline %make-quaternion))
 (defstruct (quaternion (:constructor %make-quaternion (x y z w))
                        (:conc-name %q-)
                        (:copier nil)
@@ -78,6 +79,9 @@ immutable, so the same object is returned every time."
 
 ;;; Algebra.
 
+(declaim (ftype (function (quaternion t) (values double-float &optional)) %nonzero-norm2)
+         (ftype (function (quaternion t) (values quaternion &optional)) %unit))
+
 (declaim (inline q-dot q-norm %q-norm2 q* %conjugate))
 
 (defun q-dot (a b)
@@ -142,17 +146,15 @@ rotation, the inverse rotation).  Signals INVALID-ARGUMENT when Q is zero."
         (%make-quaternion (/ (- (%q-x q)) n2) (/ (- (%q-y q)) n2)
                           (/ (- (%q-z q)) n2) (/ (%q-w q) n2)))))
 
-(declaim (inline rotate))
-(defun rotate (q v)
-  "The 3D-VECTOR V rotated by the QUATERNION Q (q·v·q⁻¹; exact for any
-non-zero Q, the usual case being a unit Q).  Signals INVALID-ARGUMENT when Q is zero."
-  (%check-arg q quaternion "a quaternion")
-  (%check-arg v 3d-vector "a 3d-vector")
+(declaim (inline %rotate-xyz rotate))
+(defun %rotate-xyz (q vx vy vz)
+  "The vector (VX VY VZ) rotated by the QUATERNION Q, as three values.
+Unboxed when inlined; signals INVALID-ARGUMENT when Q is zero."
+  (declare (quaternion q) (double-float vx vy vz))
   ;; v' = v + 2/|q|² · (w (u × v) + u × (u × v)),  u = (x y z)
   (let* ((qx (%q-x q)) (qy (%q-y q)) (qz (%q-z q)) (qw (%q-w q))
-         (vx (%v-x v)) (vy (%v-y v)) (vz (%v-z v))
          (n2 (+ (* qx qx) (* qy qy) (* qz qz) (* qw qw)))
-         (s (if (= n2 1d0) 2d0 (/ 2d0 (%nonzero-norm2 q 'q))))
+         (s (if (< (abs (- n2 1d0)) 1d-15) 2d0 (/ 2d0 (%nonzero-norm2 q 'q))))
          ;; c = u × v
          (cx (- (* qy vz) (* qz vy)))
          (cy (- (* qz vx) (* qx vz)))
@@ -161,9 +163,16 @@ non-zero Q, the usual case being a unit Q).  Signals INVALID-ARGUMENT when Q is 
          (dx (- (* qy cz) (* qz cy)))
          (dy (- (* qz cx) (* qx cz)))
          (dz (- (* qx cy) (* qy cx))))
-    (%make-3d-vector (+ vx (* s (+ (* qw cx) dx)))
-                     (+ vy (* s (+ (* qw cy) dy)))
-                     (+ vz (* s (+ (* qw cz) dz))))))
+    (values (+ vx (* s (+ (* qw cx) dx)))
+            (+ vy (* s (+ (* qw cy) dy)))
+            (+ vz (* s (+ (* qw cz) dz))))))
+
+(defun rotate (q v)
+  "The 3D-VECTOR V rotated by the QUATERNION Q (q·v·q⁻¹; exact for any
+non-zero Q, the usual case being a unit Q).  Signals INVALID-ARGUMENT when Q is zero."
+  (%check-arg q quaternion "a quaternion")
+  (%check-arg v 3d-vector "a 3d-vector")
+  (multiple-value-call #'%make-3d-vector (%rotate-xyz q (%v-x v) (%v-y v) (%v-z v))))
 
 (defun q= (a b &optional (tolerance 1d-9))
   "True when the QUATERNIONs A and B are the same rotation to within
@@ -175,9 +184,13 @@ TOLERANCE radians (default 1e-9).  Q and −Q are the same rotation."
 orientation A to the orientation B (both non-zero QUATERNIONs)."
   (%check-arg a quaternion "a quaternion")
   (%check-arg b quaternion "a quaternion")
-  (%nonzero-norm2 a 'a)
-  (%nonzero-norm2 b 'b)
+  (when (zerop (%q-norm2 a)) (%bad-argument 'a a "a quaternion of non-zero norm"))
+  (when (zerop (%q-norm2 b)) (%bad-argument 'b b "a quaternion of non-zero norm"))
   ;; d = conj(a)·b; the angle is 2 atan2(|vec d|, |w d|) — accurate near 0 and π.
-  (let* ((d (q* (%conjugate a) b))
-         (s (%hypot3 (%q-x d) (%q-y d) (%q-z d))))
-    (* 2d0 (atan s (abs (%q-w d))))))
+  (let* ((ax (- (%q-x a))) (ay (- (%q-y a))) (az (- (%q-z a))) (aw (%q-w a))
+         (bx (%q-x b)) (by (%q-y b)) (bz (%q-z b)) (bw (%q-w b))
+         (dx (+ (* aw bx) (* ax bw) (* ay bz) (- (* az by))))
+         (dy (+ (* aw by) (- (* ax bz)) (* ay bw) (* az bx)))
+         (dz (+ (* aw bz) (* ax by) (- (* ay bx)) (* az bw)))
+         (dw (- (* aw bw) (* ax bx) (* ay by) (* az bz))))
+    (* 2d0 (atan (%hypot3 dx dy dz) (abs dw)))))

@@ -107,6 +107,8 @@ the same matrix.  The caller owns the array."
           (aref m 2 2) (- 1d0 (* s (+ (* qx qx) (* qy qy)))))
     m))
 
+(declaim (ftype (function (t) (values (simple-array double-float (3 3)) &optional))
+                %read-matrix))
 (defun %read-matrix (matrix)
   "The upper-left 3×3 block of MATRIX (a 2d array of reals, at least 3×3) as a
 fresh double-float array, every entry checked finite."
@@ -115,9 +117,14 @@ fresh double-float array, every entry checked finite."
                (>= (array-dimension matrix 1) 3))
     (%bad-argument 'matrix matrix "a 3×3 (or 4×4 homogeneous) array of reals"))
   (let ((m (make-array '(3 3) :element-type 'double-float)))
-    (dotimes (i 3 m)
-      (dotimes (j 3)
-        (setf (aref m i j) (%finite (aref matrix i j) 'matrix 'matrix->quaternion))))))
+    (if (typep matrix '(simple-array double-float (3 3)))
+        (dotimes (i 3)
+          (dotimes (j 3)
+            (setf (aref m i j) (%finite (aref matrix i j) 'matrix 'matrix->quaternion))))
+        (dotimes (i 3)
+          (dotimes (j 3)
+            (setf (aref m i j) (%finite (aref matrix i j) 'matrix 'matrix->quaternion)))))
+    m))
 
 (defun %check-rotation (m original)
   (declare (type (simple-array double-float (3 3)) m))

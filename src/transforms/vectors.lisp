@@ -22,6 +22,9 @@
   (declare (double-float d))
   (< (ldb (byte 11 20) (sb-kernel:double-float-high-bits d)) #x7ff))
 
+(declaim (ftype (function (t t t) (values double-float &optional)) %coerce-finite)
+         (ftype (function (t t t) nil) %bad-argument))
+
 (defun %coerce-finite (value name where)
   ;; The slow path of %FINITE: anything that is not already a double-float.
   (typecase value
@@ -58,6 +61,7 @@ a rational too big for a double) or INVALID-ARGUMENT (not a real)."
 
 ;;; The structure.
 
+(declaim (inline %make-3d-vector))
 (defstruct (3d-vector (:constructor %make-3d-vector (x y z))
                       (:conc-name %v-)
                       (:copier nil)
