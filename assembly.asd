@@ -32,6 +32,7 @@
   :pathname "src/fluents/"
   :serial t
   :components ((:file "package")
+               (:file "conditions")
                (:file "fluent")
                (:file "network")
                (:file "pulse")
