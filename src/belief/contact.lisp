@@ -1,0 +1,234 @@
+;;;; Contact-point estimation for a touch (thesis §3.3.1–3.3.2).
+;;;;
+;;;; Both estimators answer: if the moving object (the held part, or a
+;;;; fingertip shape at a pose) travels along DIRECTION, where does it first
+;;;; touch TARGET?  They search the window of travel [-RETRACT, RANGE-RETRACT]
+;;;; (3 cm back, 6 cm in all, as the thesis) and return
+;;;;   (values CONTACT-POINT TRAVEL QUERIES)
+;;;; CONTACT-POINT is on the target's surface in :map, TRAVEL the signed
+;;;; distance along DIRECTION from the moving object's current pose to the
+;;;; pose of first contact (what the touch plan corrects by), QUERIES how many
+;;;; Bullet collision queries were made.  Nothing in the window:
+;;;; OFFSET-TOO-BIG.
+;;;;
+;;;; (a) PSEUDO-RAYCAST-CONTACT-POINT is the thesis' listing 9: copy the world,
+;;;;     retract 3 cm, step 1 mm, and stop at the first step where Bullet
+;;;;     reports any manifold point.  It inherits Bullet's collision margins
+;;;;     and contact-breaking threshold: contact is reported before the true
+;;;;     surfaces meet, a bias of about a millimetre, plus up to one step.
+;;;; (b) EXACT-CONTACT-POINT measures the nominal (margin-free) surfaces with
+;;;;     GJK and advances conservatively: for each pair of convex pieces the
+;;;;     distance d(t) along the ray is convex in t, so the Newton step
+;;;;     t + d/(closing speed) never passes the first contact and converges in
+;;;;     a handful of queries (one for faces square to the direction).
+
+(in-package #:assembly.belief)
+
+(defparameter *contact-retract* 0.03d0
+  "Metres the estimators start behind the moving object's pose (thesis: 3 cm).")
+(defparameter *contact-range* 0.06d0
+  "Length of the search window in metres (thesis: 6 cm).")
+(defparameter *contact-step* 0.001d0
+  "Step of the pseudo ray cast in metres (thesis: 1 mm).")
+(defparameter *exact-tolerance* 1d-7
+  "Distance (metres) at which EXACT-CONTACT-POINT calls the surfaces touching.")
+(defparameter *exact-max-iterations* 60
+  "Most distance queries EXACT-CONTACT-POINT spends on one pair of pieces.")
+
+(defun %direction (direction)
+  "DIRECTION (a non-zero 3d-vector or one of :+x :-x :+y :-y :+z :-z) as a
+unit 3d-vector."
+  (let ((v (case direction
+             (:+x (tf:make-3d-vector 1 0 0)) (:-x (tf:make-3d-vector -1 0 0))
+             (:+y (tf:make-3d-vector 0 1 0)) (:-y (tf:make-3d-vector 0 -1 0))
+             (:+z (tf:make-3d-vector 0 0 1)) (:-z (tf:make-3d-vector 0 0 -1))
+             (t direction))))
+    (unless (typep v 'tf:3d-vector)
+      (error 'invalid-argument :name 'direction :value direction
+                               :expected "a 3d-vector or :+x :-x :+y :-y :+z :-z"))
+    (let ((n (tf:v-norm v)))
+      (unless (> n 1d-12)
+        (error 'invalid-argument :name 'direction :value direction
+                                 :expected "a non-zero vector"))
+      (tf:v* v (/ 1d0 n)))))
+
+(defun %window (retract range)
+  (let ((retract (check-finite retract 'retract 'contact-estimation))
+        (range (check-finite range 'range 'contact-estimation)))
+    (unless (and (>= retract 0d0) (> range 0d0))
+      (error 'invalid-argument :name 'range :value (list retract range)
+                               :expected "RETRACT >= 0 and RANGE > 0"))
+    (values (- retract) (- range retract))))
+
+(defun %moving (belief moving pose)
+  "The moving object's shape description and pose: MOVING names an object of
+BELIEF (POSE, if given, overrides its pose) or is a shape description at POSE."
+  (cond ((keywordp moving)
+         (let ((o (%object belief moving)))
+           (values (obj-shape o) (if pose (%check-pose pose) (obj-pose o)))))
+        (t (unless pose
+             (error 'invalid-argument :name 'pose :value nil
+                                      :expected "the pose of the moving shape"))
+           (values (check-shape-spec moving) (%check-pose pose)))))
+
+(defun %shift (pose u s)
+  (tf:make-pose (tf:v+ (tf:origin pose) (tf:v* u s)) (tf:orientation pose)))
+
+;;; (a) the thesis' pseudo ray cast.
+
+(defun pseudo-raycast-contact-point (moving target direction
+                                     &key pose (belief *belief*)
+                                       (retract *contact-retract*) (range *contact-range*)
+                                       (step *contact-step*))
+  "The thesis' estimate (§3.3.1, listing 9) of where MOVING first touches
+TARGET when it travels along DIRECTION.  MOVING is an object name of BELIEF
+(at its believed pose, or at POSE) or a shape description (a fingertip) at
+POSE; TARGET names an object; DIRECTION is a 3d-vector or :+x :-x :+y :-y.
+Copies BELIEF, moves MOVING back by RETRACT (3 cm) and forward in STEPs of
+1 mm over RANGE (6 cm) until Bullet reports any contact point between the two.
+Returns (values CONTACT-POINT-ON-TARGET TRAVEL QUERIES); signals
+OFFSET-TOO-BIG when no step touches.  BELIEF itself is not changed."
+  (let ((u (%direction direction))
+        (step (check-finite step 'step 'pseudo-raycast-contact-point)))
+    (unless (> step 0d0)
+      (error 'invalid-argument :name 'step :value step :expected "a positive step"))
+    (multiple-value-bind (t0 t1) (%window retract range)
+      (with-belief-lock (belief)
+        (%object belief target)
+        (multiple-value-bind (shape start) (%moving belief moving pose)
+          (let ((copy (copy-world :belief belief :name "pseudo ray cast")))
+            (unwind-protect
+                 (let* ((mname (if (keywordp moving) moving
+                                   (loop for i from 0
+                                         for n = (intern (format nil "%PROBE-~D" i) :keyword)
+                                         unless (gethash n (%belief-objects copy)) return n)))
+                        (mobj (if (keywordp moving)
+                                  (%object copy moving)
+                                  (progn (add-object mname :probe shape start :belief copy)
+                                         (%object copy mname))))
+                        (tobj (%object copy target))
+                        (world (%belief-world copy))
+                        (steps (max 1 (round (- t1 t0) step))))
+                   (dotimes (k steps)
+                     (let ((travel (+ t0 (* k step))))
+                       (%place copy mobj (%shift start u travel))
+                       (let ((points (%contact-points world (obj-body mobj) (obj-body tobj))))
+                         (when points
+                           (let ((p (reduce (lambda (a b) (if (<= (cp-distance a) (cp-distance b)) a b))
+                                            points)))
+                             (return-from pseudo-raycast-contact-point
+                               (values (cp-point-b p) travel (1+ k))))))))
+                   (error 'offset-too-big :moving moving :target target
+                                          :direction direction :reason :no-contact))
+              (destroy-belief-state copy))))))))
+
+;;; (b) exact contact points.
+
+(defstruct (piece (:constructor make-piece (shape local center half)))
+  shape      ; Bullet convex shape
+  local      ; TRANSFORM object frame -> piece frame
+  center     ; local AABB centre (3d-vector, piece frame)
+  half)      ; local AABB half extents (3d-vector)
+
+(defun %pieces (belief shape)
+  "The convex pieces of the shape description SHAPE in BELIEF's world."
+  (let ((table (%belief-pieces belief)))
+    (or (gethash shape table)
+        (setf (gethash shape table)
+              (mapcar (lambda (leaf)
+                        (multiple-value-bind (lo hi) (%shape-local-aabb (car leaf))
+                          (make-piece (car leaf) (cdr leaf)
+                                      (tf:v* (tf:v+ lo hi) 0.5d0)
+                                      (tf:v* (tf:v- hi lo) 0.5d0))))
+                      (%shape-leaves (%world-shape belief shape)))))))
+
+(defun %world-aabb (pose piece)
+  "World AABB of PIECE placed by POSE∘local, as (values centre half)."
+  (let* ((tfm (tf:transform* pose (piece-local piece)))
+         (c (tf:transform-point tfm (piece-center piece)))
+         (m (tf:quaternion->matrix (tf:rotation tfm)))
+         (h (piece-half piece))
+         (hx (tf:x h)) (hy (tf:y h)) (hz (tf:z h)))
+    (flet ((row (i) (+ (* (abs (aref m i 0)) hx) (* (abs (aref m i 1)) hy)
+                       (* (abs (aref m i 2)) hz))))
+      (values c (tf:make-3d-vector (row 0) (row 1) (row 2))))))
+
+(defun %swept-overlap-p (mpose mpiece tpose tpiece u t0 t1)
+  "Can MPIECE, swept along U over travel [T0,T1], touch TPIECE?  (AABB test.)"
+  (multiple-value-bind (mc mh) (%world-aabb mpose mpiece)
+    (multiple-value-bind (tc th) (%world-aabb tpose tpiece)
+      (flet ((axis (mc mh tc th u)
+               (let ((lo (- (+ mc (min (* u t0) (* u t1))) mh 1d-6))
+                     (hi (+ (+ mc (max (* u t0) (* u t1))) mh 1d-6)))
+                 (and (<= lo (+ tc th)) (>= hi (- tc th))))))
+        (and (axis (tf:x mc) (tf:x mh) (tf:x tc) (tf:x th) (tf:x u))
+             (axis (tf:y mc) (tf:y mh) (tf:y tc) (tf:y th) (tf:y u))
+             (axis (tf:z mc) (tf:z mh) (tf:z tc) (tf:z th) (tf:z u)))))))
+
+(defun %advance-pair (mpose mpiece tpose tpiece u t0 tlimit tolerance)
+  "Conservative advancement of one convex pair.  Returns (values STATUS TRAVEL
+POINT-ON-TARGET QUERIES), STATUS :HIT, :OVERLAP (at T0) or NIL (no contact
+before TLIMIT)."
+  (let ((tpw (tf:transform->pose (tf:transform* tpose (piece-local tpiece))))
+        (mlocal (piece-local mpiece))
+        (travel t0)
+        (queries 0))
+    (loop
+      (when (>= queries *exact-max-iterations*)
+        (return (values nil travel nil queries)))
+      (let ((mpw (tf:transform->pose (tf:transform* (%shift mpose u travel) mlocal))))
+        (multiple-value-bind (d normal pa pb)
+            (%exact-distance (piece-shape mpiece) mpw (piece-shape tpiece) tpw)
+          (declare (ignore pa))
+          (incf queries)
+          (cond ((and (= travel t0) (< d (- tolerance)))
+                 (return (values :overlap travel pb queries)))
+                ((<= d tolerance)
+                 (return (values :hit travel pb queries))))
+          ;; NORMAL points from the target towards the moving piece
+          (let ((closing (- (tf:v-dot u normal))))
+            (when (<= closing 1d-9)
+              (return (values nil travel nil queries)))
+            (incf travel (/ d closing))
+            (when (> travel tlimit)
+              (return (values nil travel nil queries)))))))))
+
+(defun exact-contact-point (moving target direction
+                            &key pose (belief *belief*)
+                              (retract *contact-retract*) (range *contact-range*)
+                              (tolerance *exact-tolerance*))
+  "Where MOVING first touches TARGET when it travels along DIRECTION, on the
+true (margin-free) surfaces.  Arguments as for PSEUDO-RAYCAST-CONTACT-POINT;
+the same window (RETRACT behind, RANGE long).  Each pair of convex pieces is
+advanced with exact GJK distances (Bullet's margins removed) until they are
+within TOLERANCE (0.1 µm); the earliest pair wins.  Returns (values
+CONTACT-POINT-ON-TARGET TRAVEL QUERIES).  Signals OFFSET-TOO-BIG with
+reason :NO-CONTACT when nothing is hit in the window, :OVERLAPPING-AT-START
+when the shapes already overlap at its start.  Changes nothing."
+  (let ((u (%direction direction))
+        (tolerance (check-finite tolerance 'tolerance 'exact-contact-point)))
+    (multiple-value-bind (t0 t1) (%window retract range)
+      (with-belief-lock (belief)
+        (let ((tobj (%object belief target)))
+          (multiple-value-bind (shape mpose) (%moving belief moving pose)
+            (let ((mpieces (%pieces belief shape))
+                  (tpieces (%pieces belief (obj-shape tobj)))
+                  (tpose (obj-pose tobj))
+                  (best nil) (best-point nil) (queries 0))
+              (dolist (mp mpieces)
+                (dolist (tp tpieces)
+                  (when (%swept-overlap-p mpose mp tpose tp u t0 (or best t1))
+                    (multiple-value-bind (status travel point n)
+                        (%advance-pair mpose mp tpose tp u t0 (or best t1) tolerance)
+                      (incf queries n)
+                      (case status
+                        (:overlap
+                         (error 'offset-too-big :moving moving :target target
+                                                :direction direction
+                                                :reason :overlapping-at-start))
+                        (:hit (when (or (null best) (< travel best))
+                                (setf best travel best-point point))))))))
+              (unless best
+                (error 'offset-too-big :moving moving :target target
+                                       :direction direction :reason :no-contact))
+              (values best-point best queries))))))))
