@@ -202,7 +202,15 @@
          (b (rpy->quaternion 0.1d0 0.2d0 (+ 0.3d0 1d-10)))
          (m (slerp a b 0.5d0)))
     (fiveam:is (approx= (q-norm m) 1d0 1d-15))
-    (fiveam:is (approx= (nth-value 2 (quaternion->rpy m)) (+ 0.3d0 5d-11) 1d-13))))
+    (fiveam:is (approx= (nth-value 2 (quaternion->rpy m)) (+ 0.3d0 5d-11) 1d-13)))
+  ;; −q is the same orientation: no motion at all along the shorter arc
+  (let ((a (rpy->quaternion 0.5d0 -0.5d0 2d0)))
+    (fiveam:is (q= (slerp a (neg-q a) 0.5d0) a 1d-12)))
+  ;; a half turn apart (q·q' = 0): the midpoint is a quarter turn from both
+  (let* ((a (make-identity-rotation)) (b (axis-angle->quaternion (make-3d-vector 0 0 1) pi))
+         (m (slerp a b 0.5d0)))
+    (fiveam:is (approx= (angle-between-quaternions a m) (/ pi 2) 1d-12))
+    (fiveam:is (approx= (angle-between-quaternions m b) (/ pi 2) 1d-12))))
 
 (fiveam:test transforms.compose-is-associative
   (with-fixed-seed ()
@@ -342,3 +350,32 @@ NON-FINITE-VALUE subtype, which is for NaN and infinities)."
     ;; the report names the argument
     (fiveam:is (search "NaN" (handler-case (make-3d-vector 0 (nan) 0)
                                (non-finite-value (c) (princ-to-string c)))))))
+
+;;; Library hygiene.
+
+(fiveam:test transforms.literals-survive-compile-file
+  ;; make-load-form: a literal pose in a compiled file loads back equal
+  (uiop:with-temporary-file (:pathname src :type "lisp" :keep nil)
+    (with-open-file (out src :direction :output :if-exists :supersede)
+      (write-string "(in-package #:assembly.tests.transforms)
+(defparameter *literal* '#.(list (make-pose (make-3d-vector 1 2 3) (rpy->quaternion 0.1d0 0 0))
+                                 (make-transform (make-3d-vector 0 0 1) (make-identity-rotation))))"
+                    out))
+    (let ((fasl (let ((*error-output* (make-broadcast-stream)))
+                  (compile-file src :output-file (make-pathname :type "fasl" :defaults src)))))
+      (unwind-protect
+           (progn
+             (load fasl)
+             (let ((p (first (symbol-value '*literal*))) (tf (second (symbol-value '*literal*))))
+               (fiveam:is (pose= p (make-pose (make-3d-vector 1 2 3) (rpy->quaternion 0.1d0 0 0)) 1d-15))
+               (fiveam:is (transform= tf (make-transform (make-3d-vector 0 0 1)
+                                                         (make-identity-rotation)) 1d-15))))
+        (delete-file fasl)))))
+
+(fiveam:test transforms.every-export-documented
+  (let ((missing '()))
+    (do-external-symbols (s '#:assembly.transforms)
+      (unless (or (documentation s 'function) (documentation s 'type)
+                  (documentation s 'structure))
+        (push s missing)))
+    (fiveam:is (null missing) "undocumented: ~S" missing)))
