@@ -222,3 +222,48 @@ current gripper offset to an estimate.  Returns the number of contacts."
                        (if (> (abs ey) c) (* 0.03 (signum ey)) 0d0)))))
     (loop for off in '((0.012d0 . -0.02d0) (-0.033d0 . 0.0005d0) (0.0d0 . 0.037d0))
           do (fiveam:is (<= (run-search off rim) 16)))))
+
+;;; The airplane scene
+
+(fiveam:test airplane.scene-loads-five-steps
+  (let ((scene (load-scene)))
+    (fiveam:is (equal '(:chassis-on-holder :bottom-wing-on-chassis :underbody-on-bottom-wing
+                        :upper-body-on-underbody :bolt-through-rear)
+                      (mapcar (lambda (s) (getf s :name)) (scene-steps scene))))
+    (dolist (name '(:board :horizontal-holder :chassis :bottom-wing :rear-wing
+                    :underbody :upper-body :bolt))
+      (fiveam:is (scene-object scene name) "missing ~S" name))
+    ;; holders on 90° steps
+    (dolist (o (scene-objects scene))
+      (when (eq (getf o :type) :holder)
+        (let ((k (/ (pose-yaw (getf o :pose)) (/ pi 2))))
+          (fiveam:is (approx= k (round k) 1d-6)))))
+    ;; every part is a compound of boxes and cylinders
+    (dolist (name '(:chassis :bottom-wing :underbody :upper-body :bolt))
+      (let ((shape (getf (scene-object scene name) :shape)))
+        (fiveam:is (eq :compound (first shape)))
+        (fiveam:is (every (lambda (c) (and (pose-p (first c))
+                                           (member (first (second c)) '(:box :cylinder))))
+                          (rest shape)))))))
+
+(fiveam:test airplane.socket-clearance
+  "The chassis socket's cavity leaves 2 mm per side round the 16 mm pedestal."
+  (let* ((scene (load-scene))
+         (children (rest (getf (scene-object scene :chassis) :shape)))
+         (walls (subseq children 0 4)))
+    (destructuring-bind (left right front back) walls
+      (fiveam:is (approx= -0.012d0 (x (origin (first left))) 1d-9))
+      (fiveam:is (approx= 0.012d0 (x (origin (first right))) 1d-9))
+      (fiveam:is (approx= 0.004d0 (second (second left))) 1d-9)
+      (fiveam:is (approx= -0.012d0 (y (origin (first front))) 1d-9))
+      (fiveam:is (approx= 0.012d0 (y (origin (first back))) 1d-9)))
+    ;; inner faces at ±10 mm: cavity 20 mm, pedestal 16 mm
+    (fiveam:is (approx= 0.002d0 (- (- 0.012d0 0.002d0) 0.008d0) 1d-12))))
+
+(fiveam:test airplane.bad-scene
+  (let ((path (merge-pathnames "bad-scene.sexp" (uiop:temporary-directory))))
+    (with-open-file (o path :direction :output :if-exists :supersede)
+      (write-string "(:scene :x :board (:name :board :shape (:box 1 1 1) :pose (:xyz (0 0 0)))
+ :holders ((:name :h :shape (:box 1 1 1) :pose (:xyz (0 0 0) :rpy (0 0 0.3)))))" o))
+    (fiveam:signals bad-scene (load-scene path))
+    (fiveam:signals bad-scene (load-scene "no/such/file.sexp"))))

@@ -28,5 +28,9 @@ voters, trajectories) need no robot.")
    ;; voting
    #:voter #:make-dominance-voter #:make-plurality-voter #:make-bayes-voter
    #:voter-add #:voter-reset #:voter-total #:voter-counts #:voter-posterior
+   ;; the airplane scene
+   #:bad-scene #:bad-scene-path #:bad-scene-reason #:*airplane-scene-path*
+   #:scene #:scene-p #:load-scene #:scene-objects #:scene-steps #:scene-path
+   #:scene-object #:scene-step #:step-goal-pose #:grasp-tool-pose
    ;; bracketing step search (centre-of-pressure method)
    #:cop-search #:make-cop-search #:cop-search-next #:cop-search-correction))
