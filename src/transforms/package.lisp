@@ -12,7 +12,8 @@
   (:documentation "Immutable double-float 3d vectors, unit quaternions, poses
 and rigid transforms.  Conventions: right-handed, column vectors (a rotation
 matrix M maps v to M·v), Hamilton quaternions stored as (x y z w), roll-pitch-
-yaw about the fixed axes x, y, z (q = yaw_z · pitch_y · roll_x, as ROS tf).")
+yaw about the fixed axes x, y, z (q = yaw_z · pitch_y · roll_x, as ROS tf).
+Objects are immutable, so any thread may share and read them without locks.")
   (:export
    ;; vectors
    #:3d-vector #:3d-vector-p #:make-3d-vector #:zero-vector
