@@ -4,11 +4,11 @@
 
 (declaim (inline finite-real-p))
 (defun finite-real-p (x)
-  "True when X is a real that is neither NaN nor an infinity."
-  (and (realp x)
-       (or (rationalp x)
-           (and (= x x)                 ; NaN is not = to itself
-                (< (- most-positive-long-float) x most-positive-long-float)))))
+  "True when X is a real that is neither NaN nor an infinity.  Never traps."
+  (typecase x
+    (rational t)
+    (float (not (or (sb-ext:float-nan-p x) (sb-ext:float-infinity-p x))))
+    (t nil)))
 
 (defun check-finite (value &optional (name 'value) where)
   "Return VALUE as a DOUBLE-FLOAT when it is a finite real; otherwise signal
@@ -16,6 +16,8 @@ NON-FINITE-VALUE (or INVALID-ARGUMENT for non-reals) naming NAME and WHERE."
   (cond ((not (realp value))
          (error 'invalid-argument :name name :value value :expected "a finite real"))
         ((not (finite-real-p value))
+         (error 'non-finite-value :name name :value value :where where))
+        ((and (rationalp value) (> (abs value) most-positive-double-float))
          (error 'non-finite-value :name name :value value :where where))
         (t (coerce value 'double-float))))
 
@@ -192,8 +194,10 @@ nested plists) to PATH as one JSON object."
         (aref v (min (1- n) (max 0 (1- (ceiling (* n (/ p 100))))))))))
 
 (defun script-args ()
-  "The command-line arguments a script was given: those after
---end-toplevel-options (see scripts/bench), or after the script name."
+  "The command-line arguments a script was given.  SBCL drops everything up to
+--end-toplevel-options from *POSIX-ARGV* (scripts/bench passes that), leaving
+the program name first; this returns the rest."
   (let ((argv sb-ext:*posix-argv*))
-    (or (rest (member "--end-toplevel-options" argv :test #'string=))
-        '())))
+    (if (member "--end-toplevel-options" argv :test #'string=)
+        (rest (member "--end-toplevel-options" argv :test #'string=))
+        (rest argv))))
