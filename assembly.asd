@@ -157,11 +157,24 @@
 
 (defsystem "assembly/ros"
   :description "ROS 1 backend over roslisp."
-  :depends-on ("assembly" "roslisp" "geometry_msgs-msg" "std_srvs-srv"
-               "tf2_msgs-msg" "visualization_msgs-msg")
+  :depends-on ("assembly/sim" "roslisp" "geometry_msgs-msg" "std_srvs-srv"
+               "std_msgs-msg" "tf2_msgs-msg" "visualization_msgs-msg" "yason")
   :pathname "src/ros/"
   :serial t
-  :components ((:file "package")))
+  :components ((:file "package")
+               (:file "conditions")
+               (:file "processes")
+               (:file "config")
+               (:file "node")
+               (:file "convert")
+               (:file "tf-buffer")
+               (:file "tf-ros")
+               (:file "wrench")
+               (:file "zeroing")
+               (:file "motion-protocol")
+               (:file "motion-ros")
+               (:file "markers")
+               (:file "robot")))
 
 (defsystem "assembly/ros-tests"
   :description "ROS integration tests (start their own roscore)."

@@ -1,0 +1,125 @@
+;;;; The ROS robot: a platform ROBOT (a process module) whose motions go to a
+;;;; driver over the motion protocol, whose wrench comes from the wrench
+;;;; topic, and whose gripper pose comes from TF.
+
+(in-package #:assembly.ros)
+
+(defclass ros-robot (robot)
+  ((config :initarg :config :reader ros-robot-config)
+   (wrench :initarg :wrench :reader ros-robot-wrench)
+   (tf :initarg :tf :reader ros-robot-tf)
+   (client :initarg :client :reader %ros-client)
+   (markers :initarg :markers :reader %ros-markers)
+   (commanded :initform nil :accessor %commanded)
+   (held :initform nil :accessor %held)
+   (zeroing :initform nil :accessor last-zeroing-method))
+  (:default-initargs :name :ros-robot)
+  (:documentation "A robot driven over ROS 1.  Make with MAKE-ROS-ROBOT
+after START-ROS; free with CLOSE-ROS-ROBOT.  LAST-ZEROING-METHOD is
+:HARDWARE or :SOFTWARE after ZERO-WRENCH-SENSOR."))
+
+(defun make-ros-robot (&key (config *active-config*) (fluent *wrench-state-fluent*))
+  "Subscribe to CONFIG's wrench topic (into FLUENT) and /tf, and connect a
+motion client and the marker publishers.  Needs a running node (START-ROS).
+Returns a ROS-ROBOT."
+  (unless (ros-running-p)
+    (error 'master-unreachable :uri (config-master-uri config)
+                               :reason "START-ROS was not called"))
+  (make-instance 'ros-robot
+                 :config config
+                 :wrench (start-wrench-subscriber :config config :fluent fluent)
+                 :tf (start-tf-listener
+                      :buffer (make-tf-buffer :cache-time (config-value config :tf-cache-time)))
+                 :client (make-motion-client :config config)
+                 :markers (make-marker-publisher :config config)))
+
+(defun close-ros-robot (robot)
+  "Unsubscribe ROBOT's wrench and TF subscriptions."
+  (stop-wrench-subscriber (ros-robot-wrench robot))
+  (stop-tf-listener (ros-robot-tf robot))
+  robot)
+
+(defun %gate-time (robot)
+  (let ((c (ros-robot-config robot)))
+    (* (config-value c :gate-periods) (config-value c :sensor-period))))
+
+(defun %watchdog (robot guarded)
+  "A watchdog for SEND-MOTION-GOAL: fail when the master is gone, and for a
+GUARDED motion when the wrench fluent was silent for the gate time."
+  (let ((gate (%gate-time robot))
+        (fluent (wrench-subscriber-fluent (ros-robot-wrench robot))))
+    (lambda ()
+      (unless (value *master-connected-fluent*)
+        (error 'ros-connection-lost :what "the ROS master stopped answering"))
+      (when guarded
+        (let ((age (assembly.fluents:fluent-last-pulse-age fluent)))
+          (when (or (null age) (> age gate))
+            (error 'wrench-stream-lost :what (wrench-subscriber-topic (ros-robot-wrench robot))
+                                       :silence (or age gate) :fluent fluent :within gate))
+          (- gate age))))))
+
+(defun %prop (motion key)
+  (assembly.designators:desig-prop-value motion key))
+
+(defun motion->goal (motion &key (frame "map"))
+  "The MOTION-GOAL for the motion designator MOTION (docs/interfaces.md)."
+  (let ((type (%prop motion :type)))
+    (unless (member type +motion-types+)
+      (error 'invalid-argument :name 'motion :value motion
+                               :expected "a motion of the vocabulary in docs/interfaces.md"))
+    (make-motion-goal :motion type :frame frame
+                      :poses (let ((p (%prop motion :poses))) (if (listp p) p (list p)))
+                      :constraints (let ((c (%prop motion :constraints)))
+                                     (if (listp c) c (list c)))
+                      :collision-mode (or (%prop motion :collision-mode)
+                                          (if (eq type :pushing) :allow-all :avoid-all))
+                      :object (%prop motion :object) :target (%prop motion :target)
+                      :pose (%prop motion :pose))))
+
+(defmethod assembly.designators:pm-execute ((robot ros-robot) motion)
+  "Send MOTION to the driver and block until it is done.  Pushing motions
+are gated on the wrench stream: FL-GATE before, and the motion is cancelled
+and WRENCH-STREAM-LOST (a FLUENT-INACTIVE) signalled when no reading came
+for GATE-PERIODS sensor periods.  Any motion fails with ROS-CONNECTION-LOST
+when the master goes away.  Evaporating the calling task cancels the goal
+(the driver stops where it is).  Returns the detected pose for :DETECTING,
+else MOTION."
+  (let* ((config (ros-robot-config robot))
+         (goal (motion->goal motion :frame (config-value config :map-frame)))
+         (guarded (eq (motion-goal-motion goal) :pushing))
+         (fluent (wrench-subscriber-fluent (ros-robot-wrench robot))))
+    (when guarded (assembly.fluents:fl-gate fluent :within (max 0.05d0 (%gate-time robot))))
+    (when (motion-goal-poses goal)
+      (ignore-errors (publish-goal-poses (%ros-markers robot) (motion-goal-poses goal)))
+      (setf (%commanded robot) (car (last (motion-goal-poses goal)))))
+    (let ((result (send-motion-goal (%ros-client robot) goal
+                                    :timeout (config-value config :motion-timeout)
+                                    :watchdog (%watchdog robot guarded)
+                                    :check-period (if guarded (%gate-time robot) 0.05d0))))
+      (setf (%held robot) (motion-result-held result))
+      (if (eq (motion-goal-motion goal) :detecting)
+          (motion-result-detected-pose result)
+          motion))))
+
+(defmethod measured-gripper-pose ((robot ros-robot))
+  (let ((c (ros-robot-config robot)))
+    (transform->pose (lookup-transform (tf-listener-buffer (ros-robot-tf robot))
+                                       (config-value c :map-frame)
+                                       (config-value c :tool-frame)))))
+
+(defmethod sensor-frame-pose ((robot ros-robot))
+  (let ((c (ros-robot-config robot)))
+    (transform->pose (lookup-transform (tf-listener-buffer (ros-robot-tf robot))
+                                       (config-value c :map-frame)
+                                       (config-value c :sensor-frame)))))
+
+(defmethod commanded-gripper-pose ((robot ros-robot))
+  (or (%commanded robot) (measured-gripper-pose robot)))
+
+(defmethod held-object ((robot ros-robot)) (%held robot))
+
+(defmethod robot-time ((robot ros-robot)) (ros-time-now))
+
+(defmethod zero-wrench-sensor ((robot ros-robot))
+  (setf (last-zeroing-method robot)
+        (zero-over-ros (ros-robot-wrench robot) :config (ros-robot-config robot))))

@@ -1,0 +1,87 @@
+;;;; The wrench topic into *WRENCH-STATE-FLUENT*.  Each geometry_msgs/
+;;;; WrenchStamped is checked (finite, not older than a limit), kept as the
+;;;; raw reading (for software zeroing), compensated by the software offset
+;;;; and written to the fluent.  Drops are counted, never silent.
+
+(in-package #:assembly.ros)
+
+(defclass wrench-subscriber ()
+  ((topic :initarg :topic :reader wrench-subscriber-topic)
+   (fluent :initarg :fluent :reader wrench-subscriber-fluent)
+   (max-age :initarg :max-age :reader wrench-subscriber-max-age)
+   (zero :initform (make-software-zero) :reader wrench-software-zero)
+   (subscriber :initform nil :accessor %wrench-sub)
+   (received :initform 0 :accessor wrench-received)
+   (stale :initform 0 :accessor wrench-dropped-stale)
+   (non-finite :initform 0 :accessor wrench-dropped-non-finite)
+   (raw :initform nil :accessor wrench-raw)
+   (last-arrival :initform nil :accessor wrench-last-arrival)
+   (latencies :initform nil :accessor %latencies)
+   (latency-count :initform 0 :accessor %latency-count)
+   (seqs :initform nil :accessor %seqs))
+  (:documentation "A subscription of a WrenchStamped topic writing to a
+fluent.  Readers: WRENCH-RECEIVED (accepted readings), WRENCH-DROPPED-STALE,
+WRENCH-DROPPED-NON-FINITE, WRENCH-RAW (last raw reading),
+WRENCH-LAST-ARRIVAL (MONOTONIC-SECONDS of the last accepted reading)."))
+
+(defun %on-wrench (sub msg)
+  (let ((now (roslisp:ros-time))
+        (w (handler-case (msg->wrench msg)
+             (non-finite-value () (incf (wrench-dropped-non-finite sub)) nil))))
+    (when w
+      (let* ((stamp (wrench-stamp w))
+             (w (if (zerop stamp)       ; an unstamped driver: stamp on arrival
+                    (make-wrench :force (wrench-force w) :torque (wrench-torque w) :stamp now)
+                    w)))
+        (if (> (- now (wrench-stamp w)) (wrench-subscriber-max-age sub))
+            (incf (wrench-dropped-stale sub))
+            (progn
+              (setf (wrench-raw sub) w)
+              (setf (value (wrench-subscriber-fluent sub))
+                    (wrench-sensor-state (wrench-software-zero sub) w))
+              (setf (wrench-last-arrival sub) (monotonic-seconds))
+              (let ((n (incf (wrench-received sub))) (lat (%latencies sub)))
+                (when (and lat (< (%latency-count sub) (length lat)))
+                  (setf (aref lat (%latency-count sub))
+                        (* 1d6 (- (roslisp:ros-time) (wrench-stamp w)))
+                        (aref (%seqs sub) (%latency-count sub))
+                        (std_msgs-msg:seq (geometry_msgs-msg:header msg)))
+                  (incf (%latency-count sub)))
+                n)))))))
+
+(defun start-wrench-subscriber (&key (config *active-config*)
+                                  (topic (config-value config :wrench-topic))
+                                  (fluent *wrench-state-fluent*)
+                                  (max-age (config-value config :max-wrench-age))
+                                  record-latencies)
+  "Subscribe to TOPIC (geometry_msgs/WrenchStamped) and write each accepted
+reading to FLUENT, compensated by the subscriber's software zero.  Readings
+with NaN/infinite components or older than MAX-AGE seconds (header stamp vs.
+ROS time) are dropped and counted.  When RECORD-LATENCIES is an integer N,
+the first N receive latencies (µs, stamp → fluent written) and header seqs
+are kept for WRENCH-LATENCIES.  Needs a running node; returns a
+WRENCH-SUBSCRIBER (stop with STOP-WRENCH-SUBSCRIBER)."
+  (let ((sub (make-instance 'wrench-subscriber :topic topic :fluent fluent
+                                               :max-age (check-finite max-age 'max-age))))
+    (when record-latencies
+      (setf (%latencies sub) (make-array record-latencies :element-type 'double-float
+                                                          :initial-element 0d0)
+            (%seqs sub) (make-array record-latencies :initial-element 0)))
+    (setf (%wrench-sub sub)
+          (roslisp:subscribe topic "geometry_msgs/WrenchStamped"
+                             (lambda (m) (%on-wrench sub m))))
+    sub))
+
+(defun stop-wrench-subscriber (sub)
+  "Unsubscribe SUB.  Its counters stay readable."
+  (when (%wrench-sub sub)
+    (ignore-errors (roslisp:unsubscribe (%wrench-sub sub)))
+    (setf (%wrench-sub sub) nil))
+  sub)
+
+(defun wrench-latencies (sub)
+  "The recorded latencies of SUB (µs, a fresh vector) and, as a second
+value, the header seqs of those readings."
+  (let ((n (%latency-count sub)))
+    (values (subseq (or (%latencies sub) #()) 0 n)
+            (subseq (or (%seqs sub) #()) 0 n))))
