@@ -30,8 +30,6 @@
   "Length of the search window in metres (thesis: 6 cm).")
 (defparameter *contact-step* 0.001d0
   "Step of the pseudo ray cast in metres (thesis: 1 mm).")
-(defparameter *exact-tolerance* 1d-7
-  "Distance (metres) at which EXACT-CONTACT-POINT calls the surfaces touching.")
 (defparameter *exact-max-iterations* 60
   "Most distance queries EXACT-CONTACT-POINT spends on one pair of pieces.")
 
@@ -53,8 +51,8 @@ unit 3d-vector."
       (tf:v* v (/ 1d0 n)))))
 
 (defun %window (retract range)
-  (let ((retract (check-finite retract 'retract 'contact-estimation))
-        (range (check-finite range 'range 'contact-estimation)))
+  (let ((retract (%finite-real retract 'retract 'contact-estimation))
+        (range (%finite-real range 'range 'contact-estimation)))
     (unless (and (>= retract 0d0) (> range 0d0))
       (error 'invalid-argument :name 'range :value (list retract range)
                                :expected "RETRACT >= 0 and RANGE > 0"))
@@ -89,7 +87,7 @@ Copies BELIEF, moves MOVING back by RETRACT (3 cm) and forward in STEPs of
 Returns (values CONTACT-POINT-ON-TARGET TRAVEL QUERIES); signals
 OFFSET-TOO-BIG when no step touches.  BELIEF itself is not changed."
   (let ((u (%direction direction))
-        (step (check-finite step 'step 'pseudo-raycast-contact-point)))
+        (step (%finite-real step 'step 'pseudo-raycast-contact-point)))
     (unless (> step 0d0)
       (error 'invalid-argument :name 'step :value step :expected "a positive step"))
     (multiple-value-bind (t0 t1) (%window retract range)
@@ -165,12 +163,20 @@ OFFSET-TOO-BIG when no step touches.  BELIEF itself is not changed."
              (axis (tf:y mc) (tf:y mh) (tf:y tc) (tf:y th) (tf:y u))
              (axis (tf:z mc) (tf:z mh) (tf:z tc) (tf:z th) (tf:z u)))))))
 
-(defun %advance-pair (mpose mpiece tpose tpiece u t0 tlimit tolerance)
+(defparameter *exact-standoff* 1d-5
+  "Distance (metres) EXACT-CONTACT-POINT aims to stop short of contact, so
+that GJK is never asked about touching shapes (where it degenerates); the
+last few micrometres are taken by a final Newton prediction.")
+
+(defun %advance-pair (mpose mpiece tpose tpiece u t0 tlimit)
   "Conservative advancement of one convex pair.  Returns (values STATUS TRAVEL
 POINT-ON-TARGET QUERIES), STATUS :HIT, :OVERLAP (at T0) or NIL (no contact
-before TLIMIT)."
+before TLIMIT).  d(t) is convex for a convex pair, so every Newton step
+t + d/closing stays at or before the first contact; we aim STANDOFF short
+and finish with the Newton prediction once the rest is below 2 STANDOFF."
   (let ((tpw (tf:transform->pose (tf:transform* tpose (piece-local tpiece))))
         (mlocal (piece-local mpiece))
+        (standoff *exact-standoff*)
         (travel t0)
         (queries 0))
     (loop
@@ -181,32 +187,34 @@ before TLIMIT)."
             (%exact-distance (piece-shape mpiece) mpw (piece-shape tpiece) tpw)
           (declare (ignore pa))
           (incf queries)
-          (cond ((and (= travel t0) (< d (- tolerance)))
+          (cond ((and (= travel t0) (< d -1d-9))
                  (return (values :overlap travel pb queries)))
-                ((<= d tolerance)
+                ((<= d 1d-9)
                  (return (values :hit travel pb queries))))
           ;; NORMAL points from the target towards the moving piece
           (let ((closing (- (tf:v-dot u normal))))
             (when (<= closing 1d-9)
               (return (values nil travel nil queries)))
-            (incf travel (/ d closing))
-            (when (> travel tlimit)
-              (return (values nil travel nil queries)))))))))
+            (let ((rest (/ d closing)))
+              (when (> (+ travel rest) tlimit)
+                (return (values nil travel nil queries)))
+              (when (<= rest (* 2 standoff))
+                (return (values :hit (+ travel rest) pb queries)))
+              (incf travel (max (- rest (/ standoff closing)) (* 0.5d0 rest))))))))))
 
 (defun exact-contact-point (moving target direction
                             &key pose (belief *belief*)
-                              (retract *contact-retract*) (range *contact-range*)
-                              (tolerance *exact-tolerance*))
+                              (retract *contact-retract*) (range *contact-range*))
   "Where MOVING first touches TARGET when it travels along DIRECTION, on the
 true (margin-free) surfaces.  Arguments as for PSEUDO-RAYCAST-CONTACT-POINT;
-the same window (RETRACT behind, RANGE long).  Each pair of convex pieces is
-advanced with exact GJK distances (Bullet's margins removed) until they are
-within TOLERANCE (0.1 µm); the earliest pair wins.  Returns (values
+the same window (RETRACT behind, RANGE long).  Each pair of convex pieces
+whose swept bounding boxes meet is advanced with exact GJK distances
+(Bullet's margins removed) by conservative Newton steps; the earliest pair
+wins.  Returns (values
 CONTACT-POINT-ON-TARGET TRAVEL QUERIES).  Signals OFFSET-TOO-BIG with
 reason :NO-CONTACT when nothing is hit in the window, :OVERLAPPING-AT-START
 when the shapes already overlap at its start.  Changes nothing."
-  (let ((u (%direction direction))
-        (tolerance (check-finite tolerance 'tolerance 'exact-contact-point)))
+  (let ((u (%direction direction)))
     (multiple-value-bind (t0 t1) (%window retract range)
       (with-belief-lock (belief)
         (let ((tobj (%object belief target)))
@@ -219,7 +227,7 @@ when the shapes already overlap at its start.  Changes nothing."
                 (dolist (tp tpieces)
                   (when (%swept-overlap-p mpose mp tpose tp u t0 (or best t1))
                     (multiple-value-bind (status travel point n)
-                        (%advance-pair mpose mp tpose tp u t0 (or best t1) tolerance)
+                        (%advance-pair mpose mp tpose tp u t0 (or best t1))
                       (incf queries n)
                       (case status
                         (:overlap

@@ -12,19 +12,21 @@
 
 (in-package #:assembly.belief)
 
-(defparameter *shape-margin* 0.001d0
+(defparameter *shape-margin* 0.0005d0
   "Collision margin (metres) given to every Bullet shape the belief state
-builds.  Bullet puts box margins inside the box and hull margins outside the
-points; the pseudo ray cast sees hull surfaces inflated by this much, while
-EXACT-CONTACT-POINT ignores margins.  1 mm reproduces the thesis' setting
-(§3.3.1: Bullet's shapes 'a little bigger' than the meshes).")
+builds (Bullet's own default, 4 cm, would swallow parts of a few
+centimetres).  Bullet puts box margins inside the box and hull margins
+outside the points, and reports contact points once the gap is below the
+sum of the margins plus its contact-breaking threshold.  With 0.5 mm the
+pseudo ray cast reports a box-on-box touch 1.3 mm early, inside the
+1.0-1.7 mm the thesis measured (§3.3.1); EXACT-CONTACT-POINT ignores margins.")
 
 (defun %shape-fail (shape reason &rest args)
   (error 'invalid-shape :shape shape :reason (apply #'format nil reason args)))
 
 (defun %positive (shape value what)
   (unless (realp value) (%shape-fail shape "~A must be a real, got ~S" what value))
-  (let ((d (check-finite value what "a shape description")))
+  (let ((d (%finite-real value what "a shape description")))
     (unless (> d 0d0) (%shape-fail shape "~A must be positive, got ~S" what value))
     d))
 
@@ -32,7 +34,7 @@ EXACT-CONTACT-POINT ignores margins.  1 mm reproduces the thesis' setting
   "P (a 3d-vector or a list of three reals) as a list of three finite doubles."
   (cond ((typep p 'tf:3d-vector) (list (tf:x p) (tf:y p) (tf:z p)))
         ((and (listp p) (= (length p) 3) (every #'realp p))
-         (mapcar (lambda (c) (check-finite c 'hull-point "a shape description")) p))
+         (mapcar (lambda (c) (%finite-real c 'hull-point "a shape description")) p))
         (t (%shape-fail shape "a hull point must be (x y z) or a 3d-vector, got ~S" p))))
 
 (defmacro ecase-shape (kind shape &body clauses)
@@ -106,3 +108,16 @@ Does not touch any file or Bullet: meshes are checked when they are built."
   "True when SHAPE is a well-formed shape description (see CHECK-SHAPE-SPEC)."
   (handler-case (progn (check-shape-spec shape) t)
     (assembly-error () nil)))
+
+(defun %finite-real (value name where)
+  "VALUE as a finite double, or signal NON-FINITE-VALUE / INVALID-ARGUMENT.
+Trap-free: a NaN is classified by its bits, never compared."
+  (typecase value
+    (double-float (if (or (sb-ext:float-nan-p value) (sb-ext:float-infinity-p value))
+                      (error 'non-finite-value :name name :value value :where where)
+                      value))
+    (single-float (if (or (sb-ext:float-nan-p value) (sb-ext:float-infinity-p value))
+                      (error 'non-finite-value :name name :value value :where where)
+                      (coerce value 'double-float)))
+    (real (check-finite value name where))
+    (t (error 'invalid-argument :name name :value value :expected "a finite real"))))
