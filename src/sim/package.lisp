@@ -4,6 +4,7 @@
 
 (defpackage #:assembly.sim
   (:use #:cl #:assembly.core)
+  (:local-nicknames (#:tf #:assembly.transforms))
   (:export
    ;; random numbers
    #:rng #:make-rng #:rng-next-u64 #:rng-uniform #:rng-uniform-range
@@ -23,6 +24,29 @@
    #:sensor-model #:make-sensor-model #:sensor-feed #:sensor-kill #:sensor-dead-p
    #:sensor-model-frames #:sensor-model-dropped #:sensor-model-nan-frames
    #:sensor-model-config
+   ;; physics door
+   #:sim-physics-error #:sim-physics-error-operation #:sim-physics-error-status
+   #:sim-physics-error-message
+   ;; conditions
+   #:gripper-motion-failure #:gripper-motion-failure-motion #:gripper-motion-failure-reason
+   #:unreachable-gripper-goal #:unreachable-gripper-goal-goal
+   #:wrench-sensor-silent #:wrench-sensor-silent-last-frame #:wrench-sensor-silent-at
+   #:grasp-failed #:grasp-failed-object
+   #:invalid-wrench-frame #:invalid-wrench-frame-values #:invalid-wrench-frame-stamp
+   #:unknown-sim-object #:unknown-sim-object-name
+   ;; the simulation
+   #:sim #:make-sim #:destroy-sim #:with-sim #:sim-time #:sim-clock #:sim-sensor
+   #:sim-sensor-config #:sim-wrist-config #:sim-errors #:sim-held #:sim-steps
+   #:sim-commanded-pose #:sim-sensor-timeout #:sim-hand-inertia #:sim-last-frame-time
+   #:truth-object-name
+   #:true-object-pose #:true-object-names #:believed-pose
+   #:scene-errors #:make-scene-errors #:scene-errors-localisation
+   #:scene-errors-object-offsets #:scene-errors-grasp-offset
+   #:tool->wrist #:wrist->tool #:true-wrench #:sensor-pose #:measured-tool-pose
+   #:actual-hand-tool-pose
+   #:sim-idle #:sim-move-gripper #:check-goal
+   #:sim-zero-sensor #:sim-record-trace #:sim-set-opening #:sim-grasp #:sim-release
+   #:sim-detect
    ;; presets
    #:sensor-preset #:wrist-preset #:+sensor-presets+ #:preset-value
    #:wrist-config #:make-wrist-config #:wrist-config-mode #:wrist-config-linear-stiffness

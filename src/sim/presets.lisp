@@ -6,9 +6,10 @@
 
 (defstruct (wrist-config (:constructor %make-wrist-config))
   "How the dynamic hand hangs on the kinematic wrist.  MODE :SPRING (a 6-DOF
-spring/damper) or :RIGID.  Stiffness in N/m and N·m/rad; DAMPING-RATIO the
+spring/damper), :TRANSLATIONAL (linear springs, rotations locked: the
+torque is carried rigidly, as by the thesis' Gazebo fixed joint) or :RIGID.  Stiffness in N/m and N·m/rad; DAMPING-RATIO the
 fraction of critical damping for the hand's mass and inertia."
-  (mode :spring :type (member :spring :rigid))
+  (mode :spring :type (member :spring :translational :rigid))
   (linear-stiffness 1500d0 :type double-float)
   (angular-stiffness 200d0 :type double-float)
   (damping-ratio 0.7d0 :type double-float))
@@ -16,8 +17,9 @@ fraction of critical damping for the hand's mass and inertia."
 (defun make-wrist-config (&key (mode :spring) (linear-stiffness 1500)
                             (angular-stiffness 200) (damping-ratio 0.7))
   "A WRIST-CONFIG, arguments checked (positive stiffnesses, damping ratio ≥ 0)."
-  (unless (member mode '(:spring :rigid))
-    (error 'invalid-argument :name 'mode :value mode :expected ":SPRING or :RIGID"))
+  (unless (member mode '(:spring :translational :rigid))
+    (error 'invalid-argument :name 'mode :value mode
+                             :expected ":SPRING, :TRANSLATIONAL or :RIGID"))
   (flet ((pos (v n) (let ((d (check-finite v n 'make-wrist-config)))
                       (unless (plusp d)
                         (error 'invalid-argument :name n :value v :expected "a positive real"))
@@ -35,13 +37,12 @@ fraction of critical damping for the hand's mass and inertia."
 (defparameter +sensor-presets+
   '(:ideal
     (:sensor (:rate-hz 500)
-     :wrist (:mode :spring :linear-stiffness 20000 :angular-stiffness 1000
+     :wrist (:mode :translational :linear-stiffness 20000 :angular-stiffness 1000
              :damping-ratio 0.9)
      :friction 0.5 :grasp-slip-force nil)
     :realistic
     (:sensor (:rate-hz 125 :lowpass-hz 5 :force-noise 0.05 :torque-noise 0.002
-              :force-drift 0.01 :torque-drift 0.0005 :latency 0.01
-              :stutter-probability 0.002 :stutter-frames 3)
+              :force-drift 0.01 :torque-drift 0.0005 :latency 0.01)
      :wrist (:mode :spring :linear-stiffness 1500 :angular-stiffness 200
              :damping-ratio 0.7)
      :friction 0.5 :grasp-slip-force 15))
@@ -49,8 +50,12 @@ fraction of critical damping for the hand's mass and inertia."
 
  | preset     | rate   | low-pass | noise F / T         | bias drift            | latency | stutter          | wrist (k lin / k rot / ζ)        | friction | grasp slips above |
  |------------|--------|----------|---------------------|-----------------------|---------|------------------|----------------------------------|----------|-------------------|
- | :ideal     | 500 Hz | none     | 0 / 0               | 0                     | 0       | none             | 20000 N/m / 1000 N·m/rad / 0.9   | 0.5      | never             |
- | :realistic | 125 Hz | 5 Hz     | 0.05 N / 2 mN·m     | 0.01 N/√s, 0.5 mN·m/√s | 10 ms   | 0.2 % of frames, mean 3 frames | 1500 N/m / 200 N·m/rad / 0.7 | 0.5 | 15 N along the tool axis |
+ | :ideal     | 500 Hz | none     | 0 / 0               | 0                     | 0       | none             | 20000 N/m / locked / 0.9         | 0.5      | never             |
+ | :realistic | 125 Hz | 5 Hz     | 0.05 N / 2 mN·m     | 0.01 N/√s, 0.5 mN·m/√s | 10 ms   | none (inject)    | 1500 N/m / 200 N·m/rad / 0.7     | 0.5      | (not modelled yet) |
+
+Rotational stiffness is capped at I/(4·dt²) per axis (I the hand's inertia
+about that axis, dt the physics step) because Bullet's spring rows are
+explicit; with the default hand that is about 250 N·m/rad at 1 kHz.
 
 The :realistic wrist is the Cartesian stiffness the thesis' LWR-4+ joint
 impedance (§4.3.1: 500…200 per joint) gives at the gripper, roughly.")

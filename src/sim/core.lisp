@@ -1,0 +1,50 @@
+;;;; The state of one simulation: the true world, the hand on its wrist, the
+;;;; simulated clock and the wrench sensor model.  The platform robot
+;;;; (robot.lisp) wraps one of these; tests and benchmarks may use it bare.
+
+(in-package #:assembly.sim)
+
+(defstruct (sim (:constructor %make-sim))
+  "One simulated robot in its true world.  All physics happens under LOCK
+(recursive), in the thread that runs a motion; readers (poses, time) may
+call from any thread."
+  (lock (bt:make-recursive-lock "sim world"))
+  (physics-world nil)
+  (objects (make-hash-table :test 'eq))
+  (clock (make-sim-clock))
+  (physics-dt 1d-3 :type double-float)
+  (control-dt 4d-3 :type double-float)
+  (seed 0)
+  ;; configuration
+  (sensor-config nil)
+  (wrist-config nil)
+  (friction 0.5d0 :type double-float)
+  (grasp-slip-force nil)
+  (errors nil)
+  (hand-mass 0.8d0 :type double-float)
+  (flange 0.1d0 :type double-float)       ; wrist (sensor) origin behind the tool frame
+  (max-speed 0.05d0 :type double-float)   ; m/s of the tool origin
+  (max-angular-speed 0.5d0 :type double-float)
+  (base-pose nil)
+  (reach 1.3d0 :type double-float)
+  ;; the hand
+  (wrist-body nil) (hand-body nil) (hand-shape nil) (constraint nil)
+  (opening 0.08d0 :type double-float)
+  (held nil)                              ; truth-object held, or NIL
+  (held-relative nil)                     ; its pose in the wrist frame (true)
+  (commanded-pose nil)
+  (hand-inertia nil)
+  ;; the sensor
+  (sensor nil)
+  (sink nil)                              ; (lambda (stamp vector)) per frame
+  (last-frame-time 0d0 :type double-float)
+  (sensor-timeout 1.5d0 :type double-float) ; in sensor periods
+  (zero (make-wrench-vector))             ; software zero offset
+  (last-raw nil)                          ; last valid raw frame vector
+  (trace nil)                             ; when a list head cons, frames pushed into its CDR
+  (steps 0 :type fixnum)
+  (extras '()))                           ; plist of lazily made helpers
+
+(defun sim-time (sim)
+  "Simulated seconds on SIM's clock.  Any thread."
+  (clock-now (sim-clock sim)))
