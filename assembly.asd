@@ -75,6 +75,8 @@
                (:file "handles")
                (:file "world")
                (:file "shapes")
+               (:file "bodies")
+               (:file "constraints")
                (:file "queries")
                (:file "meshes")))
 
@@ -84,11 +86,13 @@
   :pathname "src/belief/"
   :serial t
   :components ((:file "package")
+               (:file "conditions")
+               (:file "shapes")
+               (:file "bullet-glue")
                (:file "objects")
                (:file "attachments")
                (:file "copies")
-               (:file "contact")
-               (:file "predicates")))
+               (:file "contact")))
 
 (defsystem "assembly/platform"
   :description "The process-module protocol every robot backend implements."
@@ -121,6 +125,7 @@
                (:file "classifiers")
                (:file "voting")
                (:file "cop-search")
+               (:file "motions")
                (:file "touch")
                (:file "push-adjust")
                (:file "airplane")
