@@ -1,0 +1,2 @@
+;;;; Mesh loading (STL, OBJ) — in progress.
+(in-package #:assembly.bullet)
