@@ -92,7 +92,8 @@
                (:file "objects")
                (:file "attachments")
                (:file "copies")
-               (:file "contact")))
+               (:file "contact")
+               (:file "predicates")))
 
 (defsystem "assembly/platform"
   :description "The process-module protocol every robot backend implements."
@@ -113,7 +114,14 @@
                (:file "rng")
                (:file "clock")
                (:file "sensor-model")
-               (:file "presets")))
+               (:file "presets")
+               (:file "physics")
+               (:file "conditions")
+               (:file "core")
+               (:file "world")
+               (:file "gripper")
+               (:file "motion")
+               (:file "scene")))
 
 (defsystem "assembly/plans"
   :description "Touch, push-adjust, classifiers, trajectories and the airplane."

@@ -353,3 +353,17 @@ the unit direction and F."
         (declare (ignore point))
         (fiveam:is (approx= 0.015d0 travel 1.01d-3)))
       (fiveam:is (equal '(:holder) (object-names))))))
+
+;;; Designator predicates.
+
+(fiveam:test predicates.object-designator-resolves-through-belief
+  (with-fresh-belief (b)
+    (add-object :board :board '(:box 0.6 0.4 0.02) (p 0.5 0 0.01))
+    (add-object :holder :holder '(:box 0.05 0.05 0.04) (p 0.4 0.1 0.04) :holder :board)
+    (let ((r (assembly.designators:reference (assembly.designators:an object (name :holder)))))
+      (fiveam:is (eq :holder (getf r :name)))
+      (fiveam:is (eq :holder (getf r :type)))
+      (fiveam:is (pose-near (p 0.4 0.1 0.04) (getf r :pose))))
+    (move-object :board (v 0.1 0 0))
+    (let ((r (assembly.designators:reference (assembly.designators:an object (type :holder)))))
+      (fiveam:is (pose-near (p 0.5 0.1 0.04) (getf r :pose) 1d-6)))))

@@ -39,10 +39,10 @@ signals BELIEF-STATE-DESTROYED."))
     (format stream "~@[~A ~]~:[destroyed~;~D object~:P~]" (belief-state-name b)
             (%belief-world b) (hash-table-count (%belief-objects b)))))
 
-(defvar *belief* nil
+(assembly.language:define-task-variable *belief* nil
   "The current belief state (a BELIEF-STATE) that the functions of this layer
 use when no :BELIEF is given.  Bind it around a plan; child tasks of the plan
-language inherit the binding.")
+language inherit the binding (a task variable).")
 
 (defun belief-state-p (x)
   "True when X is a BELIEF-STATE (alive or destroyed)."

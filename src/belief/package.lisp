@@ -7,8 +7,11 @@
   (:import-from #:assembly.core
                 #:assembly-error #:plan-failure #:invalid-argument
                 #:non-finite-value #:check-finite)
+  (:import-from #:assembly.designators #:object-type)
   (:local-nicknames (#:tf #:assembly.transforms)
-                    (#:bullet #:assembly.bullet))
+                    (#:bullet #:assembly.bullet)
+                    (#:prolog #:assembly.prolog)
+                    (#:desig #:assembly.designators))
   (:documentation "The robot's belief about the world: named objects (name,
 type, pose, shape given as data, holder) living in a Bullet world, rigid and
 loose attachment chains, independent world copies, snapshots, and the two
