@@ -205,3 +205,131 @@ the published frames as a list of (stamp . vector), oldest first."
     (is (= 500 (sensor-config-rate-hz i)))
     (is (zerop (sensor-config-force-noise i)))
     (is (= 1 (sensor-config-rate-hz (sensor-preset :ideal :rate-hz 1))) "overrides win")))
+
+;;; The simulation (true world, gripper, wrench from the joint feedback)
+
+(defun down () (assembly.transforms:axis-angle->quaternion
+                (assembly.transforms:make-3d-vector 1 0 0) pi))
+(defun tool-at (x y z) (assembly.transforms:make-pose (assembly.transforms:make-3d-vector x y z)
+                                                     (down)))
+(defun box-spec (name x y z &optional (size 0.06d0))
+  (list :name name :type :box :shape (list :box size size size)
+        :pose (assembly.transforms:make-pose (assembly.transforms:make-3d-vector x y z)
+                                             (assembly.transforms:make-identity-rotation))))
+
+(defun press-trace (&key (sensor :ideal) (pen 0.002d0) (seed 1) sensor-options
+                      wrist-options (hold 0.3d0))
+  "Press the bare hand's fingertips (tool 0.3 m up, pointing down) onto a
+static box; return (values frames sim-time-at-end steady-fz)."
+  (with-sim (s :sensor sensor :seed seed :sensor-options sensor-options
+               :wrist-options wrist-options
+               :scene (list (box-spec :target 0.5d0 0d0 -0.04d0 0.2d0))
+               :gripper-pose (tool-at 0.5d0 0d0 0.2d0))
+    (let ((get (sim-record-trace s)))
+      ;; the fingertips end at the tool origin and the table top is at 0.06 m
+      (sim-move-gripper s (list (tool-at 0.5d0 0d0 (- 0.06d0 pen))) :motion :pushing
+                                                                      :watch-sensor t)
+      (sim-idle s hold)
+      (let* ((frames (funcall get))
+             (tail (last frames 20)))
+        (values frames (sim-time s)
+                (/ (reduce #'+ (mapcar (lambda (f) (aref (cdr f) 2)) tail)) (length tail)))))))
+
+(test sim.contact-force-is-stiffness-times-penetration
+  ;; the force grows by k × the extra commanded penetration (within 10 %)
+  (dolist (k '(2000 20000))
+    (let ((f1 (nth-value 2 (press-trace :pen 0.002d0 :wrist-options (list :linear-stiffness k))))
+          (f2 (nth-value 2 (press-trace :pen 0.004d0 :wrist-options (list :linear-stiffness k)))))
+      (is (plusp f1) "pressing down reads +Fz in the sensor frame")
+      (is (approx= (* k 0.002d0) (- f2 f1) (* 0.1d0 k 0.002d0))
+          "k=~D: ΔF = ~,3F N for 2 mm more, expected ~,3F" k (- f2 f1) (* k 0.002d0)))))
+
+(test sim.free-hand-reads-zero-after-taring
+  (with-sim (s :sensor :ideal :gripper-pose (tool-at 0.5d0 0d0 0.3d0))
+    (let ((get (sim-record-trace s)))
+      (sim-idle s 0.2d0)
+      (let ((last (cdr (car (last (funcall get))))))
+        (is (every (lambda (x) (< (abs x) 1d-3)) last) "tared free hand reads ~S" last)))))
+
+(test sim.same-seed-same-wrench-trace
+  (flet ((trace-for (seed) (press-trace :sensor :realistic :seed seed :pen 0.003d0 :hold 0.1d0)))
+    (let ((a (trace-for 4)) (b (trace-for 4)) (c (trace-for 5)))
+      (is (> (length a) 50))
+      (is (equalp a b) "same seed, same trace")
+      (is (not (equalp a c)) "another seed, another trace"))))
+
+(test sim.realistic-rate-and-latency
+  (let ((frames (press-trace :sensor :realistic :pen 0.003d0 :hold 0.2d0)))
+    (let ((gaps (loop for (a b) on frames while b collect (- (car b) (car a)))))
+      (is (every (lambda (g) (approx= g 0.008d0 1d-9)) gaps) "125 Hz frames"))))
+
+(test sim.sensor-death-stops-push-within-two-periods
+  (with-sim (s :sensor :realistic :sensor-options '(:death-time 1.0)
+               :scene (list (box-spec :target 0.5d0 0d0 -0.04d0 0.2d0))
+               :gripper-pose (tool-at 0.5d0 0d0 0.2d0))
+    (let* ((period (sensor-period (sim-sensor-config s)))
+           (failure (handler-case
+                        (progn (sim-move-gripper s (list (tool-at 0.5d0 0d0 0.05d0))
+                                                 :motion :pushing :watch-sensor t)
+                               nil)
+                      (wrench-sensor-silent (e) e))))
+      (is (typep failure 'wrench-sensor-silent))
+      (when failure
+        (is (<= 1.0d0 (wrench-sensor-silent-at failure) (+ 1.0d0 (* 2 period)))
+            "stopped at ~,4F s" (wrench-sensor-silent-at failure))
+        (is (typep failure 'assembly.core:plan-failure)))
+      ;; the gripper stopped where it was: it stays put, far above the goal
+      (let ((stopped (measured-tool-pose s)))
+        (sim-idle s 0.1d0)
+        (is (assembly.transforms:pose= stopped (measured-tool-pose s) 1d-9))
+        (is (> (assembly.transforms:z (assembly.transforms:origin stopped)) 0.1d0))))))
+
+(test sim.nan-frame-is-rejected-with-typed-condition
+  (with-sim (s :sensor :ideal :sensor-options '(:nan-times (0.45d0)) :settle 0.4d0
+               :gripper-pose (tool-at 0.5d0 0d0 0.3d0))
+    (let ((get (sim-record-trace s))
+          (rejected '()))
+      (handler-bind ((invalid-wrench-frame (lambda (c) (push (invalid-wrench-frame-stamp c) rejected))))
+        (sim-idle s 0.1d0))
+      (is (= 1 (length rejected)))
+      (is (approx= 0.45d0 (first rejected) 1d-6))
+      (is (every (lambda (f) (wrench-vector-finite-p (cdr f))) (funcall get)))
+      (is (not (find-if (lambda (f) (approx= (car f) (first rejected) 1d-9)) (funcall get)))
+          "the NaN frame never reaches the consumer"))))
+
+(test sim.bad-goals-fail-typed-and-nothing-moves
+  (with-sim (s :sensor :ideal :gripper-pose (tool-at 0.5d0 0d0 0.3d0))
+    (let ((before (measured-tool-pose s)) (t0 (sim-time s)))
+      (signals unreachable-gripper-goal (sim-move-gripper s (list (tool-at 5d0 0d0 0.3d0))))
+      (signals unreachable-gripper-goal
+        (sim-move-gripper s (list (tool-at 0.5d0 0d0 0.2d0) (tool-at 0.5d0 3d0 0.3d0))))
+      (signals unreachable-gripper-goal (sim-move-gripper s (list '(0.5 0 0.3))))
+      (signals unreachable-gripper-goal (sim-move-gripper s :not-a-list))
+      (signals assembly.core:non-finite-value
+        (sim-move-gripper s (list (tool-at 0.5d0 sb-ext:double-float-positive-infinity 0.3d0))))
+      (is (assembly.transforms:pose= before (measured-tool-pose s) 1d-12))
+      (is (= t0 (sim-time s)) "no simulated time passed"))))
+
+(test sim.grasp-and-release-move-the-true-object
+  (with-sim (s :sensor :ideal :scene (list (box-spec :part 0.5d0 0d0 0.03d0 0.04d0))
+               :gripper-pose (tool-at 0.5d0 0d0 0.03d0))
+    (sim-grasp s :part)
+    (is (eq :part (truth-object-name (sim-held s))))
+    (sim-move-gripper s (list (tool-at 0.6d0 0.1d0 0.2d0)))
+    (is (eq :part (sim-release s)))
+    (let ((o (assembly.transforms:origin (true-object-pose s :part))))
+      (is (approx= 0.6d0 (assembly.transforms:x o) 0.005d0))
+      (is (approx= 0.1d0 (assembly.transforms:y o) 0.005d0))
+      (is (approx= 0.2d0 (assembly.transforms:z o) 0.005d0)))
+    (sim-move-gripper s (list (tool-at 0.6d0 0.1d0 0.3d0)))
+    (signals grasp-failed (sim-grasp s :part) "the part is now far from the fingers")))
+
+(test sim.belief-errors-are-seeded
+  (let* ((specs (list (box-spec :a 0.5d0 0d0 0.03d0)))
+         (e1 (make-scene-errors specs :seed 3 :localisation-error :random :object-offsets :random))
+         (e2 (make-scene-errors specs :seed 3 :localisation-error :random :object-offsets :random))
+         (e0 (make-scene-errors specs :localisation-error '(0.01 0 0))))
+    (is (equal (scene-errors-localisation e1) (scene-errors-localisation e2)))
+    (is (not (equal '(0d0 0d0 0d0) (scene-errors-localisation e1))))
+    (let ((p (believed-pose e0 :a (getf (first specs) :pose))))
+      (is (approx= 0.51d0 (assembly.transforms:x (assembly.transforms:origin p)) 1d-9)))))
