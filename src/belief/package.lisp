@@ -41,4 +41,4 @@ exact margin-free method).")
    #:copy-world #:save-world-state #:restore-world-state #:world-state
    ;; contact points
    #:pseudo-raycast-contact-point #:exact-contact-point
-   #:*contact-query-count*))
+   #:*contact-retract* #:*contact-range* #:*contact-step* #:*exact-standoff*))
