@@ -15,12 +15,12 @@ ASSEMBLY::+LAYERS+."))
     #:assembly.platform #:assembly.sim #:assembly.plans)
   "The packages whose external symbols ASSEMBLY re-exports, lowest first.")
 
-(dolist (name +layers+)
-  (let ((package (find-package name)))
+(dolist (%layer +layers+)
+  (let ((package (find-package %layer)))
     (when package
       (do-external-symbols (sym package)
         (let ((mine (find-symbol (symbol-name sym) '#:assembly)))
           (cond ((null mine) (import sym) (export sym))
                 ((eq mine sym) (export sym))
                 (t (warn "assembly: ~S from ~A shadowed by ~S"
-                         sym name mine))))))))
+                         sym %layer mine))))))))
