@@ -20,7 +20,8 @@
    #:desig-prop #:desig-kind-is #:action-grounding #:motion-grounding
    #:motion-default #:motion-requires #:matching-process-module
    #:active-process-module #:location-pose #:object-grounding
-   #:object-name-pose #:object-type #:object-approach-distance
+   #:object-name-pose #:object-type #:object-approach-distance #:prop-or-default
+   #:object-name #:complete-motion #:touch-direction #:touch-distance
    ;; the in-memory world for tests
    #:*memory-world* #:make-memory-world #:with-memory-world #:memory-object
    ;; perform and process modules
