@@ -46,6 +46,44 @@ the FL- operators) and consuming (PULSED, FL-VALUE-CHANGED).")
 (defvar *in-callback* nil
   "The derived fluent whose function this thread is running, if any.")
 
+;;; The network lock.  A change of a fluent that has dependents commits the
+;;; source and recomputes the whole network below it inside one write
+;;; section of this lock, bracketed by bumps of **NETWORK-VERSION** (odd
+;;; while a section is open).  Readers of derived values use the version as
+;;; a seqlock: they never see a derived value older than a source value they
+;;; have already seen.  Changes of fluents without dependents skip all this.
+
+(defvar *network-lock* (sb-thread:make-mutex :name "fluent network"))
+(declaim (type fixnum **network-version**))
+(sb-ext:defglobal **network-version** 0)
+
+(defmacro %with-network-write (() &body body)
+  "Run BODY as one network write section (caller defers interrupts)."
+  `(sb-thread:with-mutex (*network-lock*)
+     (unwind-protect
+          (progn
+            (setf **network-version** (logand most-positive-fixnum (1+ **network-version**)))
+            (sb-thread:barrier (:write))
+            ,@body)
+       (sb-thread:barrier (:write))
+       (setf **network-version** (logand most-positive-fixnum (1+ **network-version**))))))
+
+(defun %consistent-read (f)
+  "F's cached value, never older than any source value this thread saw."
+  (loop
+    (let ((v1 **network-version**))
+      (cond ((evenp v1)
+             (sb-thread:barrier (:read))
+             (let ((value (fluent-value f)))
+               (sb-thread:barrier (:read))
+               (when (= v1 **network-version**)
+                 (return value))))
+            ((sb-thread:holding-mutex-p *network-lock*)
+             (return (fluent-value f)))
+            (t
+             ;; a write section is open: wait for it to close
+             (sb-thread:with-mutex (*network-lock*)))))))
+
 (defun make-fluent (&key name value)
   "Make a plain value fluent named NAME (any object, used for printing and
 events) holding VALUE.  Safe from any thread; the fluent is freed by the
@@ -116,12 +154,16 @@ when it was never pulsed."
   (when *in-callback*
     (error 'fluent-recursive-update :fluent f :callback-of *in-callback*))
   (let ((problem nil))
-    (sb-sys:without-interrupts
-      (sb-thread:with-mutex ((fluent-lock f))
-        (when set-p (setf (fluent-value f) new))
-        (%notify-locked f))
-      (when (fluent-dependents f)
-        (setf problem (%propagate f))))
+    (flet ((commit ()
+             (sb-thread:with-mutex ((fluent-lock f))
+               (when set-p (setf (fluent-value f) new))
+               (%notify-locked f))))
+      (sb-sys:without-interrupts
+        (if (fluent-dependents f)
+            (%with-network-write ()
+              (commit)
+              (setf problem (%propagate f)))
+            (commit))))
     (when problem (error problem))
     new))
 
@@ -202,7 +244,7 @@ evaporating task blocked here unwinds at once.  Signals NOT-A-FLUENT and
 INVALID-TIMEOUT on bad input.  Any thread."
   (%check-fluent fluent)
   (let ((deadline (%deadline timeout)))
-    (or (and (eq (fluent-notifier fluent) fluent) (fluent-value fluent))
+    (or (and (eq (fluent-notifier fluent) fluent) (value fluent))
         (let ((first t))
           (%wait-on (fluent-notifier fluent)
                     (lambda ()

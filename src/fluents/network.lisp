@@ -17,6 +17,8 @@
   (function nil :type function)
   (args '() :type list))
 
+(defmethod value ((d derived-fluent)) (%consistent-read d))
+
 (defgeneric %peek (x)
   (:documentation "The value of X as a source of a derived fluent: without
 consuming anything; non-fluents stand for themselves.")
