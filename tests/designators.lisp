@@ -230,7 +230,6 @@
     (with-process-modules-running (pm)
       (with-failure-handling
           ((unreachable-goal (e)
-             (declare (ignore e))
              (incf failures)
              (setf location (next-solution location))
              (when location (retry))))

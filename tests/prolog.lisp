@@ -12,9 +12,11 @@
 (fiveam:in-suite prolog)
 
 (defparameter *data-file*
+  ;; Read-time: the source file's directory, also when loaded from a fasl
+  ;; in ASDF's cache.
   (merge-pathnames "data/prolog.sexp"
                    (make-pathname :name nil :type nil
-                                  :defaults (or *load-truename* *compile-file-truename*))))
+                                  :defaults #.(or *compile-file-truename* *load-truename*))))
 
 (defun read-table ()
   (with-open-file (in *data-file*)

@@ -196,9 +196,12 @@ failure naming DESIGNATOR) when there is none."
   "A new designator with DESIGNATOR's properties whose REFERENCE is the next
 solution of DESIGNATOR, or NIL when there is none.  Computes only up to that
 solution."
-  (let ((rest (lazy-cdr (designator-solutions designator))))
+  (let* ((solutions (designator-solutions designator))
+         (rest (bt:with-lock-held ((%desig-lock designator)) (lazy-cdr solutions))))
     (when rest
       (let ((next (copy-designator designator)))
+        ;; The chain shares one lock: its designators share stream cells.
         (setf (slot-value next 'solutions) rest
-              (slot-value next 'resolved) t)
+              (slot-value next 'resolved) t
+              (slot-value next 'lock) (%desig-lock designator))
         next))))

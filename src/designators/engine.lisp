@@ -185,7 +185,8 @@ TUPLE is a list of n values unified with the arguments in turn.  Lazy lists
 and functions are consumed only as far as the query backtracks into them."
   (let ((doc (when (and (stringp (first body)) (rest body)) (list (first body)))))
     `(%define-handler ',name ,(length args)
-                      (lambda ,args ,@doc ,@(if doc (rest body) body)))))
+                      (lambda ,args ,@doc (declare (ignorable ,@args))
+                        ,@(if doc (rest body) body)))))
 
 ;;; Continuations and choice points.
 
