@@ -2,16 +2,7 @@
 ;;;; Simulated seconds per wall second while pushing in contact, and the
 ;;;; wrench rate actually delivered.
 
-(quiet-load "cffi")
-(quiet-load "assembly/transforms")
-(dolist (f '("package" "rng" "clock" "sensor-model" "presets" "physics" "conditions"
-             "core" "world" "gripper" "motion" "scene"))
-  (handler-bind ((warning #'muffle-warning))
-    (let ((*standard-output* (make-broadcast-stream)))
-      (load (compile-file (asdf:system-relative-pathname "assembly/core"
-                                                         (format nil "src/sim/~A.lisp" f))
-                          :output-file (merge-pathnames (format nil "assembly-bench-sim-~A.fasl" f)
-                                                        (uiop:temporary-directory)))))))
+(quiet-load "assembly/sim")
 
 (in-package #:assembly.sim)
 

@@ -43,6 +43,11 @@ call from any thread."
   (last-raw nil)                          ; last valid raw frame vector
   (trace nil)                             ; when a list head cons, frames pushed into its CDR
   (steps 0 :type fixnum)
+  ;; per-step scratch buffers (stepping thread only)
+  (feedback-buffer (make-feedback-buffer) :type feedback-buffer)
+  (wrist-buffer (make-pose-buffer) :type pose-buffer)
+  (hand-buffer (make-pose-buffer) :type pose-buffer)
+  (wrench-buffer (make-wrench-vector) :type wrench-vector)
   (extras '()))                           ; plist of lazily made helpers
 
 (defun sim-time (sim)

@@ -95,28 +95,52 @@ the wrist.  The old hand body and joint are destroyed.  VELOCITY, a list
   "Create the wrist (collides with nothing) and the hand of SIM at TOOL-POSE."
   (let* ((world (sim-physics-world sim))
          (wrist-pose (tool->wrist sim tool-pose))
-         (wrist (phys-body world (phys-shape world '(:sphere 0.01d0)) :kinematic wrist-pose)))
-    (phys-set-filter wrist 0 0)
+         (wrist (phys-body world (phys-shape world '(:sphere 0.01d0)) :kinematic wrist-pose
+                           :collides nil)))
     (setf (sim-wrist-body sim) wrist
           (sim-commanded-pose sim) tool-pose)
     (build-hand sim :pose wrist-pose)))
 
-(defun true-wrench (sim)
+(declaim (inline %quaternion-rotate))
+(defun %quaternion-rotate (qx qy qz qw vx vy vz)
+  "(values x y z) of the vector V rotated by the unit quaternion Q."
+  (declare (type double-float qx qy qz qw vx vy vz) (optimize speed))
+  ;; v' = v + 2w (q×v) + 2 q×(q×v)
+  (let* ((cx (- (* qy vz) (* qz vy))) (cy (- (* qz vx) (* qx vz))) (cz (- (* qx vy) (* qy vx)))
+         (dx (- (* qy cz) (* qz cy))) (dy (- (* qz cx) (* qx cz))) (dz (- (* qx cy) (* qy cx))))
+    (values (+ vx (* 2 (+ (* qw cx) dx))) (+ vy (* 2 (+ (* qw cy) dy)))
+            (+ vz (* 2 (+ (* qw cz) dz))))))
+
+(defun true-wrench (sim &optional (out (make-wrench-vector)))
   "The wrench the hand exerts on the wrist during the last physics step, as
-a 6-vector in the sensor frame (force N, torque N·m about the sensor origin).
-From the joint feedback: the joint's force and torque on the hand, moved
-from the hand's centre of mass to the sensor origin, with the sign flipped
-(what the hand loads the sensor with)."
-  (multiple-value-bind (fa ta fb tb) (phys-feedback (sim-constraint sim))
-    (declare (ignore fa ta))
-    (let* ((wrist (phys-pose (sim-wrist-body sim)))
-           (com (tf:origin (phys-pose (sim-hand-body sim))))
-           (p (tf:origin wrist))
-           (torque (tf:v+ tb (tf:v-cross (tf:v- com p) fb)))
-           (to-sensor (tf:q-inv (tf:q* (tf:orientation wrist) +sensor-rotation+)))
-           (f (tf:rotate to-sensor (tf:v-neg fb)))
-           (tq (tf:rotate to-sensor (tf:v-neg torque))))
-      (make-wrench-vector (tf:x f) (tf:y f) (tf:z f) (tf:x tq) (tf:y tq) (tf:z tq)))))
+a 6-vector in the sensor frame (force N, torque N·m about the sensor origin)
+written into OUT.  From the joint feedback: the joint's force and torque on
+the hand, moved from the hand's centre of mass to the sensor origin (the
+wrist), with the sign flipped (what the hand loads the sensor with)."
+  (declare (type wrench-vector out))
+  (let ((fb (sim-feedback-buffer sim))
+        (wp (sim-wrist-buffer sim))
+        (hp (sim-hand-buffer sim)))
+    (declare (type feedback-buffer fb) (type pose-buffer wp hp))
+    (phys-feedback-into (sim-constraint sim) fb)
+    (phys-pose-into (sim-wrist-body sim) wp)
+    (phys-pose-into (sim-hand-body sim) hp)
+    (let* ((fx (aref fb 6)) (fy (aref fb 7)) (fz (aref fb 8))
+           (rx (- (aref hp 0) (aref wp 0))) (ry (- (aref hp 1) (aref wp 1)))
+           (rz (- (aref hp 2) (aref wp 2)))
+           ;; torque on the hand about the wrist: tb + (com − wrist) × fb
+           (tx (+ (aref fb 9) (- (* ry fz) (* rz fy))))
+           (ty (+ (aref fb 10) (- (* rz fx) (* rx fz))))
+           (tz (+ (aref fb 11) (- (* rx fy) (* ry fx))))
+           ;; sensor frame = wrist frame turned 180° about x: q_s = q_w·(1 0 0 0)
+           (qx (aref wp 3)) (qy (aref wp 4)) (qz (aref wp 5)) (qw (aref wp 6))
+           (sx qw) (sy qz) (sz (- qy)) (sw (- qx)))
+      ;; into the sensor frame: rotate by the inverse of q_s, and flip the sign
+      (multiple-value-bind (a b c) (%quaternion-rotate (- sx) (- sy) (- sz) sw fx fy fz)
+        (setf (aref out 0) (- a) (aref out 1) (- b) (aref out 2) (- c)))
+      (multiple-value-bind (a b c) (%quaternion-rotate (- sx) (- sy) (- sz) sw tx ty tz)
+        (setf (aref out 3) (- a) (aref out 4) (- b) (aref out 5) (- c)))
+      out)))
 
 (defun sensor-pose (sim)
   "The sensor frame's pose in :map (measured: the wrist, not the hand)."

@@ -29,7 +29,7 @@
       (phys-step (sim-physics-world sim) dt)
       (incf (sim-steps sim))
       (let ((now (clock-advance (sim-clock sim) dt)))
-        (sensor-feed (sim-sensor sim) now (true-wrench sim))))))
+        (sensor-feed (sim-sensor sim) now (true-wrench sim (sim-wrench-buffer sim)))))))
 
 (defun %sensor-silent-p (sim)
   "True when no valid frame came for SENSOR-TIMEOUT periods (1.5 by default:

@@ -4,7 +4,7 @@
 
 (defpackage #:assembly.sim
   (:use #:cl #:assembly.core)
-  (:local-nicknames (#:tf #:assembly.transforms))
+  (:local-nicknames (#:tf #:assembly.transforms) (#:bullet #:assembly.bullet))
   (:export
    ;; random numbers
    #:rng #:make-rng #:rng-next-u64 #:rng-uniform #:rng-uniform-range
@@ -24,9 +24,6 @@
    #:sensor-model #:make-sensor-model #:sensor-feed #:sensor-kill #:sensor-dead-p
    #:sensor-model-frames #:sensor-model-dropped #:sensor-model-nan-frames
    #:sensor-model-config
-   ;; physics door
-   #:sim-physics-error #:sim-physics-error-operation #:sim-physics-error-status
-   #:sim-physics-error-message
    ;; conditions
    #:gripper-motion-failure #:gripper-motion-failure-motion #:gripper-motion-failure-reason
    #:unreachable-gripper-goal #:unreachable-gripper-goal-goal
