@@ -72,14 +72,23 @@ signal BULLET-ERROR naming OPERATION when it returns a non-zero status."
 
 ;;; Numbers and poses at the boundary.
 
+(defun %non-finite (value name where)
+  (error 'non-finite-value :name name :value value :where where))
+
 (declaim (inline %d))
 (defun %d (value name where)
-  "VALUE as a finite DOUBLE-FLOAT, or signal NON-FINITE-VALUE/INVALID-ARGUMENT."
-  (if (and (typep value 'double-float)
-           (= value value)
-           (< (- most-positive-double-float) value most-positive-double-float))
-      value
-      (check-finite value name where)))
+  "VALUE as a finite DOUBLE-FLOAT, or signal NON-FINITE-VALUE (NaN, infinity)
+or INVALID-ARGUMENT (not a real).  Never compares a NaN (that would trap)."
+  (typecase value
+    (double-float
+     (if (or (sb-ext:float-nan-p value) (sb-ext:float-infinity-p value))
+         (%non-finite value name where)
+         value))
+    (float
+     (if (or (sb-ext:float-nan-p value) (sb-ext:float-infinity-p value))
+         (%non-finite value name where)
+         (coerce value 'double-float)))
+    (t (check-finite value name where))))
 
 (defun %check-pose (pose name)
   (unless (typep pose 'pose)

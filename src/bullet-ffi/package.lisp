@@ -79,4 +79,4 @@ thread at a time.")
    ;; meshes
    #:mesh #:mesh-vertices #:mesh-triangles #:mesh-file #:mesh-vertex-count
    #:mesh-triangle-count #:read-mesh #:read-stl #:read-obj #:make-mesh-shape
-   #:mesh-bounds))
+   #:mesh-bounds #:simplify-mesh))

@@ -139,7 +139,8 @@ hemispheres (total height LENGTH + 2·RADIUS), owned by WORLD."
   "The convex hull of POINTS (a sequence of 3D-VECTORs or of (x y z), or a
 flat vector of coordinates) in shape coordinates, owned by WORLD.  With
 OPTIMIZE (default) only the hull's vertices are kept
-(btConvexHullShape::optimizeConvexHull), which makes collision far cheaper.
+(btConvexHullShape::optimizeConvexHull), which makes collision far cheaper;
+it may drop points within a few micrometres of the hull's faces.
 MARGIN (default 0.04) grows the hull outwards."
   (let* ((flat (%flat-points points 'points 'make-convex-hull-shape))
          (n (floor (length flat) 3)))

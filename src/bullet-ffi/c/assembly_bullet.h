@@ -88,8 +88,9 @@ int ab_compound_child_count(ab_shape *compound, int *out);
 int ab_compound_child(ab_shape *compound, int index, ab_shape **out_child, double *out_pose7);
 int ab_shape_triangle_mesh(ab_world *w, const double *vertices, int nvertices,
                            const int *triangles, int ntriangles, ab_shape **out);
-/* HACD: compound of convex hulls. params[6] = concavity, compacity weight,
-   volume weight, min clusters, max vertices per hull, connect distance. */
+/* HACD: compound of convex hulls. params[6] = concavity (mesh units), compacity
+   weight, volume weight, min clusters, max vertices per hull, connect distance
+   (mesh units). */
 int ab_shape_hacd(ab_world *w, const double *vertices, int nvertices, const int *triangles,
                   int ntriangles, const double *params6, ab_shape **out, int *out_nparts);
 int ab_shape_destroy(ab_shape *s);

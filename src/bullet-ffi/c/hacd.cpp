@@ -36,12 +36,23 @@ int ab_shape_hacd(ab_world *w, const double *vertices, int nvertices, const int 
     h.SetNPoints(pts.size());
     h.SetTriangles(tris.data());
     h.SetNTriangles(tris.size());
-    h.SetConcavity(params[0]);
+    // HACD measures concavity and distances in its normalised frame, whose
+    // bounding-box diagonal is 2 * scale factor; ours are in mesh units.
+    btVector3 lo(vertices[0], vertices[1], vertices[2]), hi = lo;
+    for (int i = 1; i < nvertices; ++i) {
+      btVector3 p(vertices[3 * i], vertices[3 * i + 1], vertices[3 * i + 2]);
+      lo.setMin(p);
+      hi.setMax(p);
+    }
+    double diag = (hi - lo).length();
+    need(diag > 0, "HACD needs a mesh of non-zero size");
+    double to_normalised = 2.0 * h.GetScaleFactor() / diag;
+    h.SetConcavity(params[0] * to_normalised);
     h.SetCompacityWeight(params[1]);
     h.SetVolumeWeight(params[2]);
     h.SetNClusters((size_t)params[3]);
     h.SetNVerticesPerCH((size_t)params[4]);
-    h.SetConnectDist(params[5]);
+    h.SetConnectDist(params[5] * to_normalised);
     h.SetAddExtraDistPoints(false);
     h.SetAddNeighboursDistPoints(false);
     h.SetAddFacesPoints(false);

@@ -210,7 +210,15 @@ int ab_shape_kind(ab_shape *s, int *out) {
 static void set_margin_rec(ab_shape *s, double margin) {
   s->shape->setMargin(margin);
   for (ab_shape *c : s->children) set_margin_rec(c, margin);
-  if (s->kind == AB_SHAPE_COMPOUND) static_cast<btCompoundShape *>(s->shape)->recalculateLocalAabb();
+  // hulls cache their local AABB (margin included): refresh it, and the
+  // compound's per-child bounding volumes after it
+  if (s->kind == AB_SHAPE_HULL) static_cast<btConvexHullShape *>(s->shape)->recalcLocalAabb();
+  if (s->kind == AB_SHAPE_COMPOUND) {
+    btCompoundShape *cs = static_cast<btCompoundShape *>(s->shape);
+    for (int i = 0; i < cs->getNumChildShapes(); ++i)
+      cs->updateChildTransform(i, cs->getChildTransform(i), false);
+    cs->recalculateLocalAabb();
+  }
 }
 
 int ab_shape_set_margin(ab_shape *s, double margin) {
@@ -228,6 +236,7 @@ int ab_shape_set_margin(ab_shape *s, double margin) {
     // a sphere's or capsule's margin is its radius: Bullet ignores the setting
     if (s->kind == AB_SHAPE_SPHERE || s->kind == AB_SHAPE_CAPSULE) return AB_OK;
     set_margin_rec(s, margin);
+    s->world->dyn->updateAabbs();  // bodies using the shape
   })
 }
 
