@@ -137,6 +137,9 @@
                (:file "touch")
                (:file "push-adjust")
                (:file "airplane")
+               (:file "figures")
+               (:file "sim-adapter")
+               (:file "rigs")
                (:file "experiments")))
 
 (defsystem "assembly"
@@ -176,6 +179,7 @@
   :serial t
   :components ((:file "package")
                (:file "conditions")
+               (:file "roslisp-fixes")
                (:file "processes")
                (:file "config")
                (:file "node")
@@ -187,7 +191,8 @@
                (:file "motion-protocol")
                (:file "motion-ros")
                (:file "markers")
-               (:file "robot")))
+               (:file "robot")
+               (:file "sim-node")))
 
 (defsystem "assembly/ros-tests"
   :description "ROS integration tests (start their own roscore)."

@@ -20,10 +20,11 @@
          :pose (:xyz (0.0 0.0 -0.01) :rpy (0 0 0)))
  :holders
  ((:name :horizontal-holder :type :holder :yaw-steps 0
-   ;; a base block with the pedestal the chassis' socket goes over
+   ;; a base block with the pedestal the chassis' socket goes over (5 mm
+   ;; shorter than the socket, so a seated chassis rests on its walls)
    :shape (:compound
            ((:xyz (0 0 0.02) :rpy (0 0 0)) (:box 0.06 0.05 0.04))
-           ((:xyz (0 0 0.055) :rpy (0 0 0)) (:box 0.016 0.016 0.03)))
+           ((:xyz (0 0 0.0525) :rpy (0 0 0)) (:box 0.016 0.016 0.025)))
    :pose (:xyz (0.05 0.0 0.0) :rpy (0 0 0)))
   (:name :chassis-holder :type :holder :yaw-steps 1
    :shape (:box 0.06 0.04 0.02)
@@ -74,7 +75,7 @@
    ;; origin) and a top pin for the upper-body
    :features ((:socket (0 0 0) 0.012 0.004 0.016)
               (:block (-0.03 0 0.016) (0.12 0.036 0.008))
-              (:pin (-0.03 0 0.024) 0.004 0.02))
+              (:pin (-0.03 0 0.024) 0.004 0.016))
    :grasp (:xyz (-0.03 0.0 0.024) :rpy (3.141592653589793 0 0))
    :pose (:xyz (-0.15 -0.18 0.02) :rpy (0 0 3.141592653589793)))
   (:name :upper-body :type :upper-body :holder :body-holder
@@ -100,7 +101,7 @@
  ((:name :chassis-on-holder :held :chassis :target :horizontal-holder
    ;; socket bottom on the holder's base (pedestal top at 0.07)
    :goal (:xyz (0 0 0.04) :rpy (0 0 0)) :clearance 0.002 :contact-sign 1
-   :lift 0.03 :seat-depth 0.02
+   :lift 0.045 :seat-depth 0.02
    :touch ((:+x :horizontal-holder) (:+y :horizontal-holder)))
   (:name :bottom-wing-on-chassis :held :bottom-wing :target :chassis
    ;; hole over the chassis pin, wing on the deck

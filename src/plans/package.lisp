@@ -4,7 +4,13 @@
 ;;;; the batch experiments of thesis chapter 4.
 
 (defpackage #:assembly.plans
-  (:use #:cl #:assembly.core #:assembly.transforms)
+  (:use #:cl #:assembly.core #:assembly.transforms #:assembly.fluents #:assembly.language)
+  (:import-from #:assembly.designators #:perform #:make-designator)
+  (:import-from #:assembly.platform
+                #:*robot* #:measured-gripper-pose #:sensor-frame-pose #:held-object
+                #:robot-time #:robot-sleep #:zero-wrench-sensor #:robot-wrench-fluent
+                #:wrench-force #:wrench-torque #:aggregate-force)
+  (:local-nicknames (#:belief #:assembly.belief))
   (:documentation "Force-sensitive assembly procedures on any ROBOT backend:
 TOUCH and UPDATE-OBJECT-POSITION correct believed object poses by contact;
 PUSH-ADJUST corrects the gripper while pushing a held part onto its target,
@@ -32,5 +38,21 @@ voters, trajectories) need no robot.")
    #:bad-scene #:bad-scene-path #:bad-scene-reason #:*airplane-scene-path*
    #:scene #:scene-p #:load-scene #:scene-objects #:scene-steps #:scene-path
    #:scene-object #:scene-step #:step-goal-pose #:grasp-tool-pose
+   ;; motions and conditions
+   #:force-detected #:force-detected-wrench #:force-detected-pose
+   #:object-missed #:object-missed-object #:object-missed-direction
+   #:push-adjust-failed #:push-adjust-failed-attempts #:push-adjust-failed-pushes
+   #:move-along #:reach #:retract-to #:close-gripper #:open-gripper #:gripper-pose
+   #:current-task-wrench #:sample-task-wrench #:push-force-fluent #:contact-fluent
+   #:move-until-contact #:*motion-guard*
+   ;; touch
+   #:*touch-threshold* #:*touch-approach* #:*touch-overshoot* #:*fingertip-shape*
+   #:*grasps* #:touch-trajectory #:update-object-position #:move-object-by
+   #:touch #:touch-both-sides #:touch-yaw
+   ;; push-adjust
+   #:push-adjust #:push-result #:push-result-p #:push-result-success
+   #:push-result-pushes #:push-result-attempts #:push-result-classes
+   #:push-result-path #:push-result-correction #:push-result-sim-time
+   #:push-result-traces #:*push-methods* #:contact-lever
    ;; bracketing step search (centre-of-pressure method)
    #:cop-search #:make-cop-search #:cop-search-next #:cop-search-correction))

@@ -1,0 +1,146 @@
+;;;; The thesis' experiments as batch trials on the simulated robot (thesis
+;;;; chapter 4): push-adjust (Table 4.1, Fig. 4.3, 4.4), the classifier
+;;;; (Table 4.2, Fig. 4.5, App. A) and touch (Table 4.3).  Each trial builds
+;;;; its own simulated robot and belief, so trials run in parallel over the
+;;;; cores with lparallel; outcomes come from the physics and the truth.
+
+(in-package #:assembly.plans)
+
+(defvar *trial-debug* nil "When true, trials print the plan failures they absorb.")
+
+;;; One trial's world
+
+(defun %tool-pose-for (part-pose grasp) (grasp-tool-pose part-pose grasp))
+
+(defun call-with-trial-world (rig thunk &key (sensor :ideal) (seed 0))
+  "Build the true world of RIG on a fresh simulated robot (sensor preset
+SENSOR, SEED) with the held part grasped, and a belief holding the target
+at its believed pose; call THUNK with the robot and the belief bound to
+*ROBOT* and BELIEF:*BELIEF* (also passed as arguments).  Frees both."
+  (let* ((held (getf rig :held))
+         (held-spec (find held (getf rig :objects) :key (lambda (o) (getf o :name))))
+         (grasp-tool (and held (%tool-pose-for (getf held-spec :pose) (getf rig :grasp)))))
+    (call-with-trial-robot
+     (lambda (robot)
+       (belief:with-belief-state (belief)
+         (let ((belief:*belief* belief) (*grasps* (make-hash-table)))
+           (dolist (o (getf rig :objects))
+             (let ((pose (if (eq (getf o :name) (getf rig :target))
+                             (getf rig :believed-target (getf o :pose))
+                             (getf o :pose))))
+               (belief:add-object (getf o :name) (getf o :type) (getf o :shape) pose)))
+           (when held
+             (%perform-motion :grasping :object held)
+             ;; the plan believes the part sits in the hand as grasped
+             (setf (gethash held *grasps*)
+                   (transform-pose (transform-inv (pose->transform grasp-tool))
+                                   (getf held-spec :pose))))
+           (funcall thunk robot belief))))
+     :sensor sensor :seed seed :scene (getf rig :objects)
+     :gripper-pose (or grasp-tool (getf rig :gripper-pose))
+     :max-speed (getf rig :max-speed 0.05d0) :reach (getf rig :reach 1.3d0))))
+
+(defmacro with-trial-world ((robot belief rig &rest keys) &body body)
+  "Run BODY with ROBOT and BELIEF bound to a fresh trial world for RIG (see
+CALL-WITH-TRIAL-WORLD; KEYS :SENSOR :SEED)."
+  `(call-with-trial-world ,rig (lambda (,robot ,belief)
+                                 (declare (ignorable ,robot ,belief)) ,@body)
+                          ,@keys))
+
+(defun %true-pose (robot name)
+  (assembly.sim:true-object-pose (adapter-sim robot) name))
+
+(defun rig-push-trajectory (rig &key (count 10))
+  "The push trajectory the plan believes in: from the gripper's current
+pose straight down to the tool pose that seats the held part on the
+target's believed pose."
+  (let* ((goal-part (transform-pose (pose->transform (getf rig :believed-target))
+                                    (getf rig :goal)))
+         (goal-tool (%tool-pose-for goal-part (getf rig :grasp))))
+    (make-linear-trajectory (gripper-pose) goal-tool :count count)))
+
+(defun %seated-error (robot rig)
+  "After release: the held part's true x-y error from its true goal (m) and
+its height error (m)."
+  (let* ((part (%true-pose robot (getf rig :held)))
+         (goal (transform-pose (pose->transform (%true-pose robot (getf rig :target)))
+                               (getf rig :goal)))
+         (d (v- (origin part) (origin goal))))
+    (values (sqrt (+ (expt (x d) 2) (expt (y d) 2))) (abs (z d)) d)))
+
+;;; Push-adjust trials
+
+(defun push-adjust-trial (&key (scale :thesis) (method :thesis) (sensor :ideal) (seed 0)
+                               offset record-traces)
+  "One push-adjust trial: a rig of SCALE (:THESIS or :AIRPLANE — the
+chassis onto its holder) with a random target offset drawn from SEED (or
+OFFSET, a cons), pushed with METHOD.  Returns a plist :SUCCESS :PUSHES
+:DX :DY :SIM-S :XY-ERROR-MM :PATH."
+  (let* ((rs (sb-ext:seed-random-state seed))
+         (offset (or offset
+                     (ecase scale
+                       (:thesis (random-planar-offset rs 0.3d0 1.2d0))
+                       (:airplane (random-planar-offset rs 0.003d0 0.012d0)))))
+         (rig (ecase scale
+                (:thesis (thesis-rig offset))
+                (:airplane (airplane-step-rig :chassis-on-holder offset)))))
+    (with-trial-world (robot belief rig :sensor sensor :seed seed)
+      (let* ((traj (rig-push-trajectory rig))
+             (t0 (robot-time robot))
+             (result (handler-case
+                         (push-adjust traj :method method :step (getf rig :step)
+                                           :contact-sign (getf rig :contact-sign)
+                                           :search-radius (getf rig :search-radius)
+                                           :seat-tolerance (getf rig :seat-tolerance)
+                                           :hop (getf rig :hop) :random-state rs
+                                           :record-traces record-traces)
+                       (plan-failure (e) (emit-event :push-adjust-failed :reason (princ-to-string e)) (when *trial-debug* (format *error-output* "~&trial failure: ~A~%" e)) nil)))
+             (sim-s (- (robot-time robot) t0)))
+        (%perform-motion :releasing :object (getf rig :held) :target (getf rig :target))
+        (multiple-value-bind (xy-error z-error) (%seated-error robot rig)
+          (let ((seated (and result (push-result-success result)
+                             (<= xy-error (+ (getf rig :clearance) 1d-3))
+                             (<= z-error (max 0.002d0 (getf rig :seat-tolerance))))))
+            (list :success (and seated t)
+                  :pushes (if result (push-result-pushes result) 0)
+                  :dx (car offset) :dy (cdr offset) :sim-s sim-s
+                  :xy-error-mm (* 1000 xy-error) :z-error-mm (* 1000 z-error)
+                  :path (and result (push-result-path result))
+                  :traces (and result (push-result-traces result)))))))))
+
+;;; Parallel batches
+
+(defun %kernel-workers () 2)
+
+(defun run-trials (n function &key (label "trials") (workers (%kernel-workers)) (progress t))
+  "Run (FUNCTION i) for i below N across WORKERS lparallel workers and
+return the results in order.  Prints a progress line on *ERROR-OUTPUT*."
+  (let* ((done 0) (lock (bt:make-lock "progress")) (t0 (monotonic-seconds))
+         (lparallel:*kernel* (lparallel:make-kernel workers :name "assembly trials")))
+    (unwind-protect
+         (lparallel:pmap 'list
+                         (lambda (i)
+                           (prog1 (funcall function i)
+                             (bt:with-lock-held (lock)
+                               (incf done)
+                               (when progress
+                                 (format *error-output* "~C~A: ~D/~D  ~,1F s" #\Return label done n
+                                         (- (monotonic-seconds) t0))
+                                 (finish-output *error-output*)))))
+                         (alexandria:iota n))
+      (when progress (format *error-output* "~%"))
+      (lparallel:end-kernel :wait t))))
+
+(defun summarise-push-trials (trials wall-s)
+  "The JSON fields of Table 4.1 for TRIALS (plists from PUSH-ADJUST-TRIAL)."
+  (let* ((ok (remove-if-not (lambda (tr) (getf tr :success)) trials))
+         (pushes (mapcar (lambda (tr) (getf tr :pushes)) ok)))
+    (list :trials (length trials)
+          :successes (length ok)
+          :success_rate (if trials (/ (length ok) (float (length trials) 1d0)) 0d0)
+          :pushes_mean (if pushes (/ (reduce #'+ pushes) (float (length pushes) 1d0)) 0d0)
+          :pushes_median (if pushes (percentile pushes 50) 0)
+          :pushes_min (if pushes (reduce #'min pushes) 0)
+          :pushes_max (if pushes (reduce #'max pushes) 0)
+          :wall_s wall-s
+          :sim_s (reduce #'+ trials :key (lambda (tr) (getf tr :sim-s 0d0))))))

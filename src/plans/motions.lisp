@@ -1,0 +1,130 @@
+;;;; What the procedures need from the robot, in one place: the motions of
+;;;; the shared vocabulary (docs/interfaces.md) as plain functions, contact
+;;;; watching on the wrench fluent, wrench sampling, and the plan failures
+;;;; the procedures signal.
+
+(in-package #:assembly.plans)
+
+;;; Plan failures
+
+(define-condition force-detected (plan-failure)
+  ((wrench :initarg :wrench :initform nil :reader force-detected-wrench)
+   (pose :initarg :pose :initform nil :reader force-detected-pose))
+  (:report (lambda (c s) (format s "Contact detected~@[ at ~A~]~@[ with ~A~]"
+                                 (force-detected-pose c) (force-detected-wrench c))))
+  (:documentation "The contact watcher fired while the gripper moved (thesis
+listings 7, 8, 12).  WRENCH is the reading that fired it, POSE the measured
+gripper pose then."))
+
+(define-condition object-missed (plan-failure)
+  ((object :initarg :object :reader object-missed-object)
+   (direction :initarg :direction :reader object-missed-direction))
+  (:report (lambda (c s) (format s "Pushed to the end along ~S but never touched ~S"
+                                 (object-missed-direction c) (object-missed-object c))))
+  (:documentation "A touch trajectory ended without contact (listing 10 line
+15): the object is further off than the trajectory overshoots.  Propagates
+to the caller, which may re-plan (move the base, widen the trajectory)."))
+
+(define-condition push-adjust-failed (plan-failure)
+  ((attempts :initarg :attempts :reader push-adjust-failed-attempts)
+   (pushes :initarg :pushes :reader push-adjust-failed-pushes))
+  (:report (lambda (c s) (format s "Push-adjust gave up after ~D attempts (~D pushes)"
+                                 (push-adjust-failed-attempts c) (push-adjust-failed-pushes c))))
+  (:documentation "PUSH-ADJUST used all its attempts without reaching the
+trajectory's end (thesis: 100 attempts)."))
+
+;;; Motions
+
+(define-task-variable *motion-guard* nil
+  "NIL or a fluent: while a contact motion runs, a backend that supports
+guarded motions stops the gripper in the control cycle in which this fluent
+becomes true (as a robot controller's force-threshold stop condition does),
+instead of when the plan's watcher gets round to preempting it.  The plan
+still learns of the contact through its own watcher.  Bound by
+MOVE-UNTIL-CONTACT; inherited by child tasks.")
+
+(defun %perform-motion (type &rest properties)
+  "Perform the motion designator of TYPE with PROPERTIES (a plist of
+keyword → value) on the active process module."
+  (perform (make-designator :motion (list* (list :type type)
+                                           (loop for (k v) on properties by #'cddr
+                                                 collect (list k v))))))
+
+(defun move-along (poses &key (type :pushing) (collision-mode :allow-all)
+                              (constraints '(:base)))
+  "Move the gripper through POSES with a motion of TYPE (:PUSHING, :REACHING
+or :RETRACTING).  Blocks until done; preemptible."
+  (%perform-motion type :poses poses :collision-mode collision-mode
+                        :constraints constraints))
+
+(defun reach (pose &key (collision-mode :avoid-all))
+  "Reach POSE (no contact expected)."
+  (%perform-motion :reaching :poses (list pose) :collision-mode collision-mode
+                             :constraints '(:base :torso)))
+
+(defun retract-to (pose)
+  "Retract the gripper to POSE with collisions allowed (it starts in contact)."
+  (%perform-motion :retracting :poses (list pose) :collision-mode :allow-all
+                               :constraints '()))
+
+(defun close-gripper () "Close the gripper." (%perform-motion :closing-gripper))
+(defun open-gripper () "Open the gripper." (%perform-motion :opening-gripper))
+
+;;; Readings
+
+(defun gripper-pose (&optional (robot *robot*))
+  "The measured tool-frame pose of ROBOT."
+  (measured-gripper-pose robot))
+
+(defun current-task-wrench (&key (robot *robot*) (convention :auto))
+  "The latest wrench of ROBOT's fluent as a TASK-WRENCH (world-aligned axes,
+push reaction positive), rotated by the measured sensor orientation."
+  (let ((w (value (robot-wrench-fluent robot))))
+    (wrench->task-wrench (wrench-force w) (wrench-torque w)
+                         :orientation (orientation (sensor-frame-pose robot))
+                         :convention convention)))
+
+(defun sample-task-wrench (n &key (robot *robot*) (convention :auto) (timeout 2d0))
+  "The mean TASK-WRENCH over the next N readings of ROBOT's wrench fluent
+(waits for N pulses; fewer when the sensor stalls for TIMEOUT seconds)."
+  (let ((fluent (robot-wrench-fluent robot)) (samples '()))
+    (dotimes (i n)
+      (unless (wait-for (pulsed fluent) :timeout timeout) (return))
+      (push (current-task-wrench :robot robot :convention convention) samples))
+    (if samples
+        (average-task-wrenches samples)
+        (current-task-wrench :robot robot :convention convention))))
+
+(defun push-force-fluent (&key (robot *robot*))
+  "A fluent of the push force (task-frame FZ, newtons) on ROBOT's sensor."
+  (let ((q (orientation (sensor-frame-pose robot))))
+    (fl-funcall (lambda (w)
+                  (if w
+                      (task-wrench-fz (wrench->task-wrench (wrench-force w) (wrench-torque w)
+                                                           :orientation q))
+                      0d0))
+                (robot-wrench-fluent robot))))
+
+(defun contact-fluent (threshold &key (robot *robot*) (measure :push-force))
+  "A fluent that becomes true on contact: MEASURE :PUSH-FORCE (task-frame FZ
+above THRESHOLD, thesis listing 8) or :AGGREGATE (|Fx|+|Fy|+|Fz| above
+THRESHOLD, thesis listing 12)."
+  (ecase measure
+    (:push-force (fl< threshold (push-force-fluent :robot robot)))
+    (:aggregate (fl< threshold (fl-funcall (lambda (w) (or (aggregate-force w) 0d0))
+                                           (robot-wrench-fluent robot))))))
+
+(defun move-until-contact (poses contact &key (robot *robot*) (type :pushing) on-end)
+  "Move through POSES while watching the fluent CONTACT.  On contact the
+motion is preempted and FORCE-DETECTED is signalled with the wrench and the
+measured pose.  When the motion ends first, call ON-END (a function; its
+value is returned) — e.g. to signal OBJECT-MISSED."
+  (let ((fluent (robot-wrench-fluent robot))
+        (*motion-guard* contact))
+    (pursue
+      (progn (wait-for contact)
+             (fail 'force-detected :wrench (value fluent) :pose (gripper-pose robot)))
+      (progn (move-along poses :type type)
+             (if on-end (funcall on-end) :reached)))))
+
+(defun %v->list (v) (list (x v) (y v) (z v)))
