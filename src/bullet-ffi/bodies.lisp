@@ -135,8 +135,8 @@ x y z qx qy qz qw, without consing; returns BUFFER."
   "Move BODY to position X Y Z with orientation quaternion QX QY QZ QW
 (normalised here; all finite, quaternion non-zero), like (SETF BODY-POSE)."
   (%with-doubles (p 7)
-    (loop for v in (list x y z qx qy qz qw) for i from 0
-          do (setf (cffi:mem-aref p :double i) (%d v 'pose 'set-body-pose-values)))
+    (macrolet ((put (i v) `(setf (cffi:mem-aref p :double ,i) (%d ,v 'pose 'set-body-pose-values))))
+      (put 0 x) (put 1 y) (put 2 z) (put 3 qx) (put 4 qy) (put 5 qz) (put 6 qw))
     (%call 'set-body-pose-values
            (assembly.%bullet:body-set-pose (%ptr body 'set-body-pose-values) p)))
   (values))

@@ -52,7 +52,14 @@ int ab_world_create(ab_world **out) {
     need(out != nullptr, "null out-parameter");
     ab_world *w = new ab_world();
     try {
-      w->config = new btDefaultCollisionConfiguration();
+      // Small initial pools: Bullet's defaults (4096 manifolds and algorithms)
+      // make a world cost about half a millisecond to create and destroy,
+      // and the belief layer copies worlds often.  Pools fall back to the
+      // heap when exhausted, so this only changes where memory comes from.
+      btDefaultCollisionConstructionInfo info;
+      info.m_defaultMaxPersistentManifoldPoolSize = 128;
+      info.m_defaultMaxCollisionAlgorithmPoolSize = 128;
+      w->config = new btDefaultCollisionConfiguration(info);
       w->dispatcher = new btCollisionDispatcher(w->config);
       w->broadphase = new btDbvtBroadphase();
       w->solver = new btSequentialImpulseConstraintSolver();
