@@ -136,3 +136,16 @@ or INVALID-ARGUMENT (not a real).  Never compares a NaN (that would trap)."
       `(progn ,@body)
       `(cffi:with-foreign-object (,(first (first bindings)) ,(second (first bindings)))
          (%with-out ,(rest bindings) ,@body))))
+
+(defun shim-version ()
+  "The version of the loaded shim and of Bullet: (values major minor
+bullet-version), e.g. 1 0 324."
+  (%with-out ((major :int) (minor :int) (bullet :int))
+    (%call 'shim-version (assembly.%bullet:version major minor bullet))
+    (values (cffi:mem-ref major :int) (cffi:mem-ref minor :int) (cffi:mem-ref bullet :int))))
+
+(setf (documentation 'bullet-error-operation 'function) "The operation whose shim call failed."
+      (documentation 'bullet-error-status 'function) "The shim's negative status code."
+      (documentation 'bullet-error-message 'function) "The shim's explanation (a string)."
+      (documentation 'destroyed-handle-object 'function) "The destroyed handle that was used."
+      (documentation 'destroyed-handle-operation 'function) "The operation that was attempted.")

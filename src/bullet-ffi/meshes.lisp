@@ -23,6 +23,9 @@ TRIANGLES a flat (SIMPLE-ARRAY (SIGNED-BYTE 32) (3m)) of vertex indices
   (vertices nil :type (simple-array double-float (*)) :read-only t)
   (triangles nil :type (simple-array (signed-byte 32) (*)) :read-only t))
 
+(setf (documentation 'mesh-error-file 'function) "The mesh file a MESH-ERROR is about."
+      (documentation 'mesh-error-reason 'function) "What is wrong with the file (a string).")
+
 (setf (documentation 'mesh-vertices 'function) "Flat double-float x y z coordinates of MESH."
       (documentation 'mesh-triangles 'function) "Flat vertex indices of MESH, three per triangle."
       (documentation 'mesh-file 'function) "The file MESH was read from (or NIL).")
@@ -92,10 +95,10 @@ TRIANGLES a flat (SIMPLE-ARRAY (SIGNED-BYTE 32) (3m)) of vertex indices
 
 (defun %scale-list (scale)
   (cond ((realp scale)
-         (let ((d (check-finite scale 'scale 'read-mesh)))
+         (let ((d (%d scale 'scale 'read-mesh)))
            (list d d d)))
         ((and (typep scale 'sequence) (= 3 (length scale)))
-         (map 'list (lambda (v) (check-finite v 'scale 'read-mesh)) scale))
+         (map 'list (lambda (v) (%d v 'scale 'read-mesh)) scale))
         (t (error 'invalid-argument :name 'scale :value scale
                                     :expected "a real or three reals"))))
 
@@ -265,7 +268,7 @@ metres: scale 1).  Signals MESH-ERROR naming the file and the reason."
 centres of their cubic grid cells of edge CELL (mesh units), merged per
 cell, and triangles that collapse are dropped.  Keeps the shape to within
 about CELL; HACD on the YCB meshes is many times faster on the result."
-  (let* ((cell (check-finite cell 'cell 'simplify-mesh))
+  (let* ((cell (%d cell 'cell 'simplify-mesh))
          (v (mesh-vertices mesh)) (tri (mesh-triangles mesh))
          (b (%make-builder (mesh-file mesh) '(1d0 1d0 1d0)))
          (sums (make-hash-table :test 'equal))
