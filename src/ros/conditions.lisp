@@ -71,7 +71,14 @@ SILENCE is the time since the last reading, in seconds.  A FLUENT-INACTIVE
   (:documentation "A motion goal or result that does not follow the
 protocol of docs/interfaces.md (bad JSON, a missing field, a bad value)."))
 
-(define-condition motion-goal-failed (plan-failure)
+(eval-when (:compile-toplevel :load-toplevel :execute)
+  (defun %motion-failure-class ()
+    "The designators layer's shared MOTION-FAILURE when it is defined."
+    (if (find-class 'assembly.designators:motion-failure nil)
+        'assembly.designators:motion-failure
+        'plan-failure)))
+
+(define-condition motion-goal-failed (#.(%motion-failure-class))
   ((status :initarg :status :reader motion-goal-failed-status)
    (reason :initarg :reason :initform "" :reader motion-goal-failed-reason)
    (goal-id :initarg :goal-id :initform nil :reader motion-goal-failed-goal-id))
@@ -81,5 +88,6 @@ protocol of docs/interfaces.md (bad JSON, a missing field, a bad value)."))
                      (motion-goal-failed-status c)
                      (let ((r (motion-goal-failed-reason c)))
                        (and r (plusp (length r)) r)))))
-  (:documentation "The driver answered a motion goal with ABORTED or
-REJECTED (STATUS, a keyword), with its REASON (a string)."))
+  (:documentation "The driver answered a motion goal with ABORTED, REJECTED
+or an unrequested PREEMPTED, or gave no result in time (STATUS :TIMEOUT),
+with its REASON (a string).  A MOTION-FAILURE of the designators layer."))

@@ -31,7 +31,7 @@ node name).  Needs a running node."
     (setf (%goal-pub c) (roslisp:advertise (%topic namespace "goal") "std_msgs/String")
           (%cancel-pub c) (roslisp:advertise (%topic namespace "cancel") "std_msgs/String")
           (%result-sub c)
-          (roslisp:subscribe (%topic namespace "result") "std_msgs/String"
+          (%subscribe (%topic namespace "result") "std_msgs/String"
                              (lambda (m) (%on-result c (std_msgs-msg:data m)))))
     c))
 
@@ -42,6 +42,11 @@ node name).  Needs a running node."
       (bt:with-lock-held ((%mc-lock client))
         (setf (gethash (motion-result-id r) (%results client)) r)
         (sb-thread:condition-broadcast (%mc-cv client))))))
+
+(defun motion-client-connected-p (client)
+  "True when a driver listens to CLIENT's goals and CLIENT receives its
+results (both peer-to-peer connections are up)."
+  (%server-connected-p client))
 
 (defun %server-connected-p (client)
   (and (plusp (roslisp:num-subscribers (%goal-pub client)))
@@ -108,6 +113,11 @@ ABORTED, REJECTED and unrequested PREEMPTED results."
                                           :reason (motion-result-reason result) :goal-id id))
              result))
       (unless finished (cancel-motion-goal client id)))))
+
+(defun close-motion-client (client)
+  "Unsubscribe CLIENT from results.  Goals it still waits for time out."
+  (%unsubscribe (%result-sub client))
+  client)
 
 ;;; Server.
 
@@ -179,15 +189,15 @@ the robot) and the result is PREEMPTED.  Needs a running node."
     (setf (%result-pub s) (roslisp:advertise (%topic namespace "result") "std_msgs/String"
                                              :latch t)
           (%ms-subs s)
-          (list (roslisp:subscribe (%topic namespace "goal") "std_msgs/String"
+          (list (%subscribe (%topic namespace "goal") "std_msgs/String"
                                    (lambda (m) (%on-goal s (std_msgs-msg:data m))))
-                (roslisp:subscribe (%topic namespace "cancel") "std_msgs/String"
+                (%subscribe (%topic namespace "cancel") "std_msgs/String"
                                    (lambda (m) (%on-cancel s (std_msgs-msg:data m))))))
     s))
 
 (defun stop-motion-server (server)
   "Preempt the running goal and unsubscribe SERVER."
   (%preempt-current server)
-  (dolist (sub (%ms-subs server)) (ignore-errors (roslisp:unsubscribe sub)))
+  (dolist (sub (%ms-subs server)) (%unsubscribe sub))
   (setf (%ms-subs server) '())
   server)

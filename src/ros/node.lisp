@@ -16,6 +16,7 @@ otherwise (also before START-ROS).  Plans and the ROS robot gate on it.")
 (defvar *monitor* nil "The master monitor thread, or NIL.")
 (defvar *monitor-stop* nil)
 (defvar *reconnects* 0)
+(defvar *known-master-pid* nil "The master pid the node last registered with.")
 (defvar *node-lock* (bt:make-recursive-lock "assembly ros node"))
 (defvar *active-config* nil "The ROS-CONFIG START-ROS was given.")
 
@@ -40,6 +41,22 @@ load and start when it does not exist.  Returns the directory."
     (error () nil)
     (roslisp::ros-rpc-error () nil)))
 
+(defun %add-publishers (topic sub publishers)
+  "Connect SUB (a roslisp subscription of TOPIC) to those of PUBLISHERS (URIs
+from the master) it is not connected to.  Unlike roslisp's own update this
+never drops a connection: after a master restart the master's list is
+incomplete until every publisher has registered again, while the
+peer-to-peer connections are still alive."
+  (when (listp publishers)
+    (dolist (pub publishers)
+      (unless (member pub (roslisp::publisher-connections sub) :test #'equal :key #'roslisp::uri)
+        (handler-case
+            (multiple-value-bind (conn str) (roslisp::subscribe-publisher pub topic)
+              (push (roslisp::make-publisher-connection :publisher-socket conn
+                                                        :publisher-stream str :uri pub)
+                    (roslisp::publisher-connections sub)))
+          (error () nil))))))
+
 (defun %reregister ()
   "Register every publication, subscription and service of the node again
 with the (new) master.  Signals whatever the RPC signals."
@@ -51,9 +68,8 @@ with the (new) master.  Signals whatever the RPC signals."
                                         (roslisp::pub-topic-type pub) api))
                roslisp::*publications*)
       (maphash (lambda (topic sub)
-                 (roslisp::update-publishers
-                  topic (roslisp::ros-rpc-call uri "registerSubscriber" topic
-                                               (roslisp::sub-topic-type sub) api)))
+                 (%add-publishers topic sub (roslisp::ros-rpc-call uri "registerSubscriber" topic
+                                                                   (roslisp::sub-topic-type sub) api)))
                roslisp::*subscriptions*)
       (maphash (lambda (name s)
                  (declare (ignore s))
@@ -61,22 +77,78 @@ with the (new) master.  Signals whatever the RPC signals."
                                         roslisp::*service-uri* api))
                roslisp::*services*))))
 
+(defun label-roslisp-threads ()
+  "Name roslisp's unnamed connection threads \"roslisp connection\" so
+thread listings (and the tests' leak checks) can tell them from ours.  They
+belong to roslisp and end with their connection or the node."
+  (dolist (th (ignore-errors (copy-list roslisp::*deserialization-threads*)))
+    (when (and (bt:thread-alive-p th) (null (bt:thread-name th)))
+      (ignore-errors (setf (sb-thread:thread-name th) "roslisp connection")))))
+
+(define-condition subscription-failed (ros-error)
+  ((topic :initarg :topic :reader subscription-failed-topic))
+  (:report (lambda (c s)
+             (format s "Could not subscribe to ~A (roslisp gave up; see its log)."
+                     (subscription-failed-topic c))))
+  (:documentation "roslisp did not set up a subscription (it only warns)."))
+
+(defun %subscribe (topic type callback)
+  "ROSLISP:SUBSCRIBE that signals SUBSCRIPTION-FAILED instead of returning
+garbage when roslisp gives up."
+  (let ((s (handler-bind ((warning #'muffle-warning))
+             (roslisp:subscribe topic type callback))))
+    (unless (typep s 'roslisp::subscriber)
+      (error 'subscription-failed :topic topic))
+    s))
+
+(defun %unsubscribe (subscriber)
+  "ROSLISP:UNSUBSCRIBE SUBSCRIBER, and when that was the topic's last
+callback, also end the topic's callback thread (roslisp leaves it waiting
+on its queue forever).  Blocks until that thread is gone."
+  (when (typep subscriber 'roslisp::subscriber)
+    (let* ((topic (roslisp::subscriber-topic subscriber))
+           (sub (gethash topic roslisp::*subscriptions*)))
+      (ignore-errors (roslisp:unsubscribe subscriber))
+      (when (and sub (null (gethash topic roslisp::*subscriptions*)))
+        ;; Close the connections to publishers, which ends their reader threads.
+        (dolist (conn (roslisp::publisher-connections sub))
+          (ignore-errors (sb-bsd-sockets:socket-close (roslisp::publisher-socket conn))))
+        (let ((th (roslisp::topic-thread sub)))
+          (when (and th (bt:thread-alive-p th))
+            (ignore-errors (sb-thread:terminate-thread th))
+            (ignore-errors (bt:join-thread th)))))))
+  nil)
+
+(defun reconnect-now ()
+  "Register the node with its master again, now, in this thread (what the
+monitor does after a master restart).  Returns true when the master
+answered; sets *MASTER-CONNECTED-FLUENT* accordingly."
+  (let ((ok (and (ros-running-p)
+                 (%master-pid roslisp::*master-uri*)
+                 (handler-case (progn (%reregister) t)
+                   (error () nil)
+                   (roslisp::ros-rpc-error () nil)))))
+    (setf (value *master-connected-fluent*) (and ok t))
+    (when ok (setf *known-master-pid* (%master-pid roslisp::*master-uri*)))
+    ok))
+
 (defun %monitor-loop (period)
-  (let ((known-pid (%master-pid roslisp::*master-uri*))
-        (lost nil))
+  (setf *known-master-pid* (%master-pid roslisp::*master-uri*))
+  (let ((lost nil))
     (loop until *monitor-stop*
-          do (let ((pid (%master-pid roslisp::*master-uri*)))
+          do (label-roslisp-threads)
+             (let ((pid (%master-pid roslisp::*master-uri*)))
                (cond ((null pid)
                       (unless lost
                         (setf lost t)
                         (emit-event :ros-master-lost :uri (princ-to-string roslisp::*master-uri*)))
                       (setf (value *master-connected-fluent*) nil))
-                     ((or lost (not (eql pid known-pid)))
+                     ((or lost (not (eql pid *known-master-pid*)))
                       (when (handler-case (progn (%reregister) t)
                               (error () nil)
                               (roslisp::ros-rpc-error () nil))
                         (incf *reconnects*)
-                        (setf lost nil known-pid pid)
+                        (setf lost nil *known-master-pid* pid)
                         (emit-event :ros-master-reconnected :pid pid)
                         (setf (value *master-connected-fluent*) t)))
                      (t (unless (value *master-connected-fluent*)
@@ -93,14 +165,14 @@ when no master answers.  Blocks about a second.  Call from one thread; stop
 with STOP-ROS."
   (bt:with-recursive-lock-held (*node-lock*)
     (let ((uri (config-master-uri config)))
-      (when (ros-running-p)
-        (error 'ros-error-already-running :uri uri))
-      (ensure-ros-home)
       (let ((pid (handler-case (roslisp::ros-rpc-call uri "getPid")
                    (error (e) (error 'master-unreachable :uri uri :reason (princ-to-string e)))
                    (roslisp::ros-rpc-error (e)
                      (error 'master-unreachable :uri uri :reason (princ-to-string e))))))
         (declare (ignore pid)))
+      (when (ros-running-p)
+        (error 'ros-error-already-running :uri uri))
+      (ensure-ros-home)
       (setf roslisp::*debug-stream* (if (config-value config :verbose) t (make-broadcast-stream)))
       (roslisp:start-ros-node (config-value config :node-name) :master-uri uri
                                                                :cmd-line-args cmd-line-args)

@@ -35,7 +35,7 @@ section assembly.ros.")
    ;; the node in this process
    #:ros-config #:make-ros-config #:ros-config-p #:config-value
    #:start-ros #:stop-ros #:ros-running-p #:*master-connected-fluent*
-   #:reconnect-count #:ensure-ros-home
+   #:reconnect-count #:reconnect-now #:label-roslisp-threads #:ensure-ros-home
    ;; conversions
    #:ros-time-now #:msg->pose #:pose->msg #:msg->transform #:transform->msg
    #:msg->wrench #:wrench->msg
@@ -56,11 +56,21 @@ section assembly.ros.")
    ;; motion protocol
    #:encode-motion-goal #:decode-motion-goal #:encode-motion-result
    #:decode-motion-result #:motion-goal #:motion-result
-   #:motion-client #:make-motion-client #:send-motion-goal #:cancel-motion-goal
+   #:make-motion-goal #:motion-goal-client #:motion-goal-id #:motion-goal-motion
+   #:motion-goal-frame #:motion-goal-poses #:motion-goal-constraints
+   #:motion-goal-collision-mode #:motion-goal-object #:motion-goal-target
+   #:motion-goal-pose #:motion-goal-max-velocity
+   #:make-motion-result #:motion-result-client #:motion-result-id
+   #:motion-result-status #:motion-result-reason #:motion-result-pose
+   #:motion-result-detected-pose #:motion-result-held
+   #:motion-client #:make-motion-client #:close-motion-client #:motion-client-connected-p
+   #:subscription-failed #:send-motion-goal
+   #:cancel-motion-goal
    #:motion-server #:start-motion-server #:stop-motion-server
    #:publish-motion-result
    ;; the robot
-   #:ros-robot #:make-ros-robot #:ros-robot-config #:ros-robot-wrench
-   #:ros-robot-tf #:last-zeroing-method
+   #:ros-robot #:make-ros-robot #:close-ros-robot #:motion->goal #:goal->motion
+   #:ros-robot-config #:ros-robot-wrench
+   #:ros-robot-tf #:ros-robot-motion-client #:last-zeroing-method
    ;; the simulated robot as a node
-   #:run-sim-node #:run-ft-driver))
+   #:run-sim-node #:run-ft-driver #:sim-node-main #:no-wrench-yet #:ros-error-already-running))

@@ -8,7 +8,7 @@
   ((config :initarg :config :reader ros-robot-config)
    (wrench :initarg :wrench :reader ros-robot-wrench)
    (tf :initarg :tf :reader ros-robot-tf)
-   (client :initarg :client :reader %ros-client)
+   (client :initarg :client :reader %ros-client :reader ros-robot-motion-client)
    (markers :initarg :markers :reader %ros-markers)
    (commanded :initform nil :accessor %commanded)
    (held :initform nil :accessor %held)
@@ -37,6 +37,7 @@ Returns a ROS-ROBOT."
   "Unsubscribe ROBOT's wrench and TF subscriptions."
   (stop-wrench-subscriber (ros-robot-wrench robot))
   (stop-tf-listener (ros-robot-tf robot))
+  (close-motion-client (%ros-client robot))
   robot)
 
 (defun %gate-time (robot)

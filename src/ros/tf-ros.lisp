@@ -29,16 +29,16 @@ BUFFER.  Transforms with NaN or infinite values are counted and skipped.
 Needs a running node (START-ROS)."
   (let ((l (make-instance 'tf-listener :buffer buffer)))
     (setf (%tf-subscribers l)
-          (list (roslisp:subscribe tf-topic "tf2_msgs/TFMessage"
+          (list (%subscribe tf-topic "tf2_msgs/TFMessage"
                                    (lambda (m) (%store-tf-message l m nil)))
-                (roslisp:subscribe static-topic "tf2_msgs/TFMessage"
+                (%subscribe static-topic "tf2_msgs/TFMessage"
                                    (lambda (m) (%store-tf-message l m t)))))
     l))
 
 (defun stop-tf-listener (listener)
   "Unsubscribe LISTENER (its buffer keeps what it received)."
   (dolist (s (%tf-subscribers listener))
-    (when s (ignore-errors (roslisp:unsubscribe s))))
+    (%unsubscribe s))
   (setf (%tf-subscribers listener) '())
   listener)
 

@@ -68,14 +68,14 @@ WRENCH-SUBSCRIBER (stop with STOP-WRENCH-SUBSCRIBER)."
                                                           :initial-element 0d0)
             (%seqs sub) (make-array record-latencies :initial-element 0)))
     (setf (%wrench-sub sub)
-          (roslisp:subscribe topic "geometry_msgs/WrenchStamped"
+          (%subscribe topic "geometry_msgs/WrenchStamped"
                              (lambda (m) (%on-wrench sub m))))
     sub))
 
 (defun stop-wrench-subscriber (sub)
   "Unsubscribe SUB.  Its counters stay readable."
   (when (%wrench-sub sub)
-    (ignore-errors (roslisp:unsubscribe (%wrench-sub sub)))
+    (%unsubscribe (%wrench-sub sub))
     (setf (%wrench-sub sub) nil))
   sub)
 

@@ -1,0 +1,42 @@
+;;;; Two fixes to roslisp's behaviour that a long-running plan needs.
+;;;;
+;;;; 1. roslisp's event loop (which serves XML-RPC from the master and from
+;;;;    peers) lets any error of a handler escape; with the debugger disabled
+;;;;    (scripts, CI) a peer that hangs up mid-reply — a broken pipe, common
+;;;;    when a node or master is killed — ends the whole Lisp process.  We
+;;;;    replace the loop by one that logs such errors and goes on.
+;;;; 2. Its requestTopic handler takes the node-wide lock, which SUBSCRIBE
+;;;;    and publisherUpdate hold while they call requestTopic on other
+;;;;    nodes: two roslisp nodes that subscribe to each other's topics at the
+;;;;    same moment wait on each other until roslisp's 1 s timeout, three
+;;;;    times, and then give the subscription up.  requestTopic only reads
+;;;;    whether we publish a topic, so our version answers without the lock.
+;;;; 3. Unsubscribing leaves the topic's callback thread waiting forever:
+;;;;    see %UNSUBSCRIBE in node.lisp.
+
+(in-package #:assembly.ros)
+
+(defvar *event-loop-errors* 0
+  "How many errors roslisp's XML-RPC handlers signalled (and we survived).")
+
+(defun %event-loop ()
+  (loop
+    (unless (eq roslisp::*node-status* :running) (return))
+    (handler-case (sb-sys:serve-all-events 1)
+      (error (e)
+        (incf *event-loop-errors*)
+        (ignore-errors (log-event :debug "roslisp event loop: ~A" e))))))
+
+(setf (fdefinition 'roslisp::event-loop) #'%event-loop)
+
+(defun %request-topic (caller-id topic protocols)
+  (declare (ignore caller-id))
+  (cond ((not (find "TCPROS" protocols :key #'first :test #'string=))
+         (list 0 (format nil "Protocol list ~A does not contain TCPROS" protocols) nil))
+        ((nth-value 1 (gethash topic roslisp::*publications*))
+         (list 1 (format nil "ready on ~A:~A" roslisp::*tcp-server-hostname*
+                         roslisp::*tcp-server-port*)
+               (list "TCPROS" roslisp::*tcp-server-hostname* roslisp::*tcp-server-port*)))
+        (t (list -1 (format nil "Not a publisher of ~A" topic) nil))))
+
+(setf (fdefinition 'roslisp::|requestTopic|) #'%request-topic)

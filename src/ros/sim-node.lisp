@@ -1,0 +1,222 @@
+;;;; Any platform robot as a ROS node — in practice the simulated robot —
+;;;; speaking the same interface a real robot's drivers do: the wrench topic,
+;;;; TF of the tool and sensor frames, the zeroing service and the motion
+;;;; protocol.  A plan in another process drives it through the master
+;;;; exactly as it would drive hardware.  scripts/sim-node is the command.
+;;;;
+;;;; The force-torque driver can run as a separate process (RUN-FT-DRIVER):
+;;;; the robot node then publishes raw wrenches on an internal topic and the
+;;;; driver relays them, compensated, and serves zeroing — as on the
+;;;; thesis' robot, where ft_cleaner was its own node.  Killing that process
+;;;; is how the tests lose the wrench publisher mid-push.
+
+(in-package #:assembly.ros)
+
+(defun goal->motion (goal)
+  "The motion designator of the MOTION-GOAL GOAL (the inverse of MOTION->GOAL)."
+  (let ((m (motion-goal-motion goal)))
+    (assembly.designators:make-designator
+     :motion
+     (append (list (list :type m))
+             (when (member m '(:reaching :pushing :retracting))
+               (list (list :poses (motion-goal-poses goal))
+                     (list :collision-mode (motion-goal-collision-mode goal))
+                     (list :constraints (motion-goal-constraints goal))))
+             (when (motion-goal-object goal) (list (list :object (motion-goal-object goal))))
+             (when (motion-goal-target goal) (list (list :target (motion-goal-target goal))))
+             (when (motion-goal-pose goal) (list (list :pose (motion-goal-pose goal))))))))
+
+(defun %safe-pose (thunk)
+  (handler-case (funcall thunk) (serious-condition () nil)))
+
+(defun %make-goal-handler (robot)
+  (lambda (goal)
+    (let ((value (assembly.designators:pm-execute robot (goal->motion goal))))
+      (list :status :succeeded
+            :pose (%safe-pose (lambda () (measured-gripper-pose robot)))
+            :detected-pose (and (eq (motion-goal-motion goal) :detecting)
+                                (typep value 'pose) value)
+            :held (%safe-pose (lambda () (held-object robot)))))))
+
+(defun %spawn (name fn)
+  (bt:make-thread fn :name name))
+
+(defun %wrench-relay (fluent publisher frame-id stop)
+  "Publish every pulse of FLUENT (a WRENCH) on PUBLISHER, stamped now."
+  (let ((seq 0) (pulses (assembly.fluents:pulsed fluent :handle-missed-pulses :once)))
+    (loop until (funcall stop)
+          do (when (assembly.fluents:wait-for pulses :timeout 0.5)
+               (let ((w (value fluent)))
+                 (when (typep w 'wrench)
+                   (ignore-errors
+                    (roslisp:publish publisher
+                                     (wrench->msg w :frame-id frame-id :seq (incf seq)
+                                                    :stamp (ros-time-now))))))))))
+
+(defun %serve-zeroing (name mode zero-fn)
+  "Register NAME as a std_srvs/Trigger service.  MODE :NORMAL calls ZERO-FN;
+:HANG never answers (a driver that hangs); :ABSENT registers nothing."
+  (ecase mode
+    (:absent nil)
+    ((:normal :hang)
+     (roslisp:register-service-fn
+      name
+      (lambda (req)
+        (declare (ignore req))
+        (when (eq mode :hang)
+          ;; Simulates a driver that never answers; ends when the node does.
+          (loop (sleep 1)))
+        (let ((how (funcall zero-fn)))
+          (make-instance 'std_srvs-srv:Trigger-response
+                         :success t :message (format nil "zeroed (~(~A~))" how))))
+      'std_srvs-srv:Trigger))))
+
+(defun run-sim-node (robot &key (config (make-ros-config :node-name "assembly_sim"))
+                             (wrench-topic (config-value config :wrench-topic))
+                             (zeroing :normal) (tf-rate 50) (idle-step 0.01d0)
+                             (stop (lambda () nil)))
+  "Run ROBOT (a platform ROBOT, e.g. a simulated robot) as a ROS node until
+STOP returns true (checked a few times a second).  Publishes every reading
+of ROBOT's wrench fluent on WRENCH-TOPIC, the tool and sensor frames on /tf
+at TF-RATE Hz (parent: CONFIG's map frame), serves CONFIG's zeroing service
+(ZEROING :NORMAL, :HANG or :ABSENT) and executes motion-protocol goals one
+at a time.  Between goals the robot idles in IDLE-STEP chunks (ROBOT-SLEEP),
+so a simulated sensor keeps publishing.  Blocks; starts and stops the node."
+  (let* ((config (start-ros :config config :from-parameters t))
+         (done nil)
+         (stop-p (lambda () (or done (funcall stop))))
+         (threads '())
+         (server nil))
+    (unwind-protect
+         (let ((wpub (roslisp:advertise wrench-topic "geometry_msgs/WrenchStamped"))
+               (tfb (make-tf-broadcaster))
+               (map (config-value config :map-frame)))
+           (%serve-zeroing (config-value config :zeroing-service) zeroing
+                           (lambda () (zero-wrench-sensor robot)))
+           (setf server (start-motion-server (%make-goal-handler robot) :config config))
+           (push (%spawn "sim node wrench relay (ros)"
+                         (lambda () (%wrench-relay (assembly.platform:robot-wrench-fluent robot)
+                                                   wpub (config-value config :sensor-frame)
+                                                   stop-p)))
+                 threads)
+           (push (%spawn "sim node idle (ros)"
+                         (lambda () (loop until (funcall stop-p)
+                                          do (if (bt:with-recursive-lock-held ((%ms-lock server))
+                                                   (let ((cur (%current server)))
+                                                     (and cur (bt:thread-alive-p (cdr cur)))))
+                                                 (sleep idle-step)
+                                                 (assembly.platform:robot-sleep robot idle-step)))))
+                 threads)
+           (loop until (funcall stop-p)
+                 do (let ((tool (%safe-pose (lambda () (measured-gripper-pose robot))))
+                          (sensor (%safe-pose (lambda () (sensor-frame-pose robot)))))
+                      (ignore-errors
+                       (broadcast-transforms
+                        tfb (append (and tool (list (list map (config-value config :tool-frame)
+                                                          (pose->transform tool))))
+                                    (and sensor (list (list map (config-value config :sensor-frame)
+                                                            (pose->transform sensor))))))))
+                    ;; TF is published at a rate; nothing to synchronise on.
+                    (sleep (/ 1d0 tf-rate))))
+      (setf done t)
+      (when server (stop-motion-server server))
+      (dolist (th threads) (ignore-errors (bt:join-thread th)))
+      (stop-ros))))
+
+(defun run-ft-driver (&key (config (make-ros-config :node-name "assembly_ft_driver"))
+                        (in-topic "/sim/ft_raw")
+                        (out-topic (config-value config :wrench-topic))
+                        (stop (lambda () nil)))
+  "Relay the raw wrench on IN-TOPIC to OUT-TOPIC minus an offset, and serve
+CONFIG's zeroing service (std_srvs/Trigger), which makes the last raw
+reading the offset — a stand-in for a force-torque driver with its cleaner
+node.  Runs until STOP returns true; starts and stops the node."
+  (let ((config (start-ros :config config :from-parameters t))
+        (offset nil) (last nil) (lock (bt:make-lock "ft driver")))
+    (unwind-protect
+         (let ((pub (roslisp:advertise out-topic "geometry_msgs/WrenchStamped")))
+           (%subscribe
+            in-topic "geometry_msgs/WrenchStamped"
+            (lambda (m)
+              (let ((w (handler-case (msg->wrench m) (assembly-error () nil))))
+                (when w
+                  (let ((out (bt:with-lock-held (lock)
+                               (setf last w)
+                               (if offset (assembly.platform:wrench- w offset) w))))
+                    (roslisp:publish pub (wrench->msg out :frame-id (std_msgs-msg:frame_id
+                                                                     (geometry_msgs-msg:header m))
+                                                          :seq (std_msgs-msg:seq
+                                                                (geometry_msgs-msg:header m)))))))))
+           (%serve-zeroing (config-value config :zeroing-service) :normal
+                           (lambda () (bt:with-lock-held (lock) (setf offset last)) :offset))
+           (loop until (funcall stop) do (sleep 0.2)))
+      (stop-ros))))
+
+;;; The command line of scripts/sim-node.
+
+(defparameter +sim-node-options+
+  '((:master-uri :string nil) (:node-name :string nil)
+    (:wrench-topic :string nil) (:zeroing-service :string nil)
+    (:zeroing ("normal" "hang" "absent") :normal)
+    (:robot ("sim" "logging") :sim)
+    (:scene :string nil)
+    (:fake-wrench-hz :real 0d0)
+    (:ft-driver :flag nil) (:in-topic :string "/sim/ft_raw")
+    (:tf-rate :real 50d0))
+  "Options of scripts/sim-node (see its header).")
+
+(defun %config-from-options (opts default-name)
+  (apply #'make-ros-config
+         :node-name (or (getf opts :node-name) default-name)
+         (append (and (getf opts :master-uri) (list :master-uri (getf opts :master-uri)))
+                 (and (getf opts :wrench-topic) (list :wrench-topic (getf opts :wrench-topic)))
+                 (and (getf opts :zeroing-service)
+                      (list :zeroing-service (getf opts :zeroing-service))))))
+
+(defun %fake-wrench-thread (robot hz stop)
+  "Pulse ROBOT's wrench fluent with a zero wrench at HZ (a robot without a
+sensor model, e.g. the logging robot)."
+  (%spawn "fake wrench (ros)"
+          (lambda ()
+            (let ((fluent (assembly.platform:robot-wrench-fluent robot))
+                  (period (/ 1d0 hz)) (next (monotonic-seconds)))
+              (loop until (funcall stop)
+                    do (setf (value fluent) (make-wrench :stamp (monotonic-seconds)))
+                       (incf next period)
+                       (let ((wait (- next (monotonic-seconds))))
+                         (when (plusp wait) (sleep wait))))))))
+
+(defun %make-node-robot (opts)
+  (ecase (getf opts :robot)
+    (:logging (make-instance 'assembly.platform:logging-robot))
+    (:sim (let ((scene (getf opts :scene)))
+            (if scene
+                (uiop:symbol-call :assembly.ros :make-scene-robot scene)
+                (uiop:symbol-call :assembly.sim :make-sim-robot))))))
+
+(defun sim-node-main (args)
+  "Entry point of scripts/sim-node: parse ARGS (strings), run the node until
+SIGTERM/SIGINT, exit."
+  (let* ((opts (parse-command-line args +sim-node-options+))
+         (stop nil)
+         (stop-fn (lambda () stop)))
+    (flet ((on-signal (signal info context)
+             (declare (ignore signal info context))
+             (setf stop t)))
+      (sb-sys:enable-interrupt sb-unix:sigterm #'on-signal)
+      (sb-sys:enable-interrupt sb-unix:sigint #'on-signal))
+    (if (getf opts :ft-driver)
+        (run-ft-driver :config (%config-from-options opts "assembly_ft_driver")
+                       :in-topic (getf opts :in-topic) :stop stop-fn)
+        (let* ((robot (%make-node-robot opts))
+               (config (%config-from-options opts "assembly_sim"))
+               (fake (and (plusp (getf opts :fake-wrench-hz))
+                          (%fake-wrench-thread robot (getf opts :fake-wrench-hz) stop-fn))))
+          (unwind-protect
+               (run-sim-node robot :config config
+                                   :wrench-topic (config-value config :wrench-topic)
+                                   :zeroing (getf opts :zeroing)
+                                   :tf-rate (getf opts :tf-rate) :stop stop-fn)
+            (setf stop t)
+            (when fake (bt:join-thread fake)))))
+    (sb-ext:exit :code 0 :abort t)))

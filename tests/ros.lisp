@@ -1,0 +1,305 @@
+;;;; ROS backend tests (suite ASSEMBLY.TESTS:ROS, run by `scripts/run-tests ros').
+;;;;
+;;;; Pure parts (TF buffer, motion protocol) run without ROS.  Integration
+;;;; tests start their own master on a free port (own ROS_HOME / ROS_LOG_DIR
+;;;; under a temp dir) and their own sim-node processes, and stop every one
+;;;; by its pid in an UNWIND-PROTECT, also when a check fails.  This
+;;;; process's roslisp node (one per image) is started once and reconnects
+;;;; to each test's fresh master on the same port — the reconnect path the
+;;;; backend needs after a master restart anyway.
+
+(defpackage #:assembly.tests.ros
+  (:use #:cl #:fiveam #:assembly.core #:assembly.transforms #:assembly.ros)
+  (:import-from #:assembly.tests #:with-timeout-and-leak-check #:approx=)
+  (:import-from #:assembly.fluents #:value #:make-fluent #:fluent-pulse-count #:wait-for)
+  (:import-from #:assembly.platform #:make-wrench #:wrench-force #:*wrench-state-fluent*
+                #:measured-gripper-pose #:zero-wrench-sensor))
+
+(in-package #:assembly.tests.ros)
+
+(in-suite assembly.tests:ros)
+
+(defun v (x y z) (make-3d-vector x y z))
+(defun tf (x y z &optional (q (make-identity-rotation))) (make-transform (v x y z) q))
+(defun yaw (a) (axis-angle->quaternion (v 0 0 1) a))
+
+;;; The TF buffer (no ROS).
+
+(test tf.interpolates-translation-and-slerps-rotation
+  (let ((b (make-tf-buffer)))
+    (tf-buffer-set b "map" "base" (tf 0 0 0) 10d0)
+    (tf-buffer-set b "map" "base" (tf 1 2 0 (yaw 1d0)) 11d0)
+    (let ((mid (lookup-transform b "map" "base" :time 10.25d0)))
+      (is (approx= 0.25d0 (x (translation mid)) 1d-12))
+      (is (approx= 0.5d0 (y (translation mid)) 1d-12))
+      (is (approx= 0.25d0 (angle-between-quaternions (rotation mid) (make-identity-rotation)) 1d-9)))
+    ;; the newest sample when no time is given
+    (is (approx= 1d0 (x (translation (lookup-transform b "map" "base"))) 1d-12))))
+
+(test tf.chains-through-common-ancestor
+  (let ((b (make-tf-buffer)))
+    ;; map -> base (x +1, yaw 90°) -> tool (x +0.5 in base); map -> table (y +2)
+    (tf-buffer-set b "/map" "base" (tf 1 0 0 (yaw (/ pi 2))) 1d0)
+    (tf-buffer-set b "base" "tool" (tf 0.5 0 0) 0d0 :static t)
+    (tf-buffer-set b "map" "table" (tf 0 2 0) 1d0)
+    (let ((tool-in-map (lookup-transform b "map" "tool")))
+      (is (approx= 1d0 (x (translation tool-in-map)) 1d-9))
+      (is (approx= 0.5d0 (y (translation tool-in-map)) 1d-9)))
+    (let ((tool-in-table (lookup-transform b "table" "tool" :time 1d0)))
+      (is (approx= 1d0 (x (translation tool-in-table)) 1d-9))
+      (is (approx= -1.5d0 (y (translation tool-in-table)) 1d-9)))
+    ;; and back: table in tool is the inverse
+    (let ((p (transform-point (lookup-transform b "tool" "table")
+                              (transform-point (lookup-transform b "table" "tool") (v 0.1d0 0.2d0 0.3d0)))))
+      (is (approx= 0.1d0 (x p) 1d-9)) (is (approx= 0.3d0 (z p) 1d-9)))
+    (is (equal '("base" "map" "table" "tool") (tf-buffer-frames b)))))
+
+(test tf.refuses-unknown-disconnected-and-out-of-range
+  (let ((b (make-tf-buffer :cache-time 1d0)))
+    (tf-buffer-set b "map" "base" (tf 0 0 0) 10d0)
+    (tf-buffer-set b "odom" "wheel" (tf 0 0 0) 10d0)
+    (signals transform-unavailable (lookup-transform b "map" "nowhere"))
+    (signals transform-unavailable (lookup-transform b "map" "wheel"))
+    (signals transform-unavailable (lookup-transform b "map" "base" :time 9d0))
+    (signals transform-unavailable (lookup-transform b "map" "base" :time 10.5d0))
+    (is (can-transform-p b "map" "base" :time 10.05d0 :max-extrapolation 0.1d0))
+    ;; history older than the cache time is dropped
+    (tf-buffer-set b "map" "base" (tf 1 0 0) 12d0)
+    (is (not (can-transform-p b "map" "base" :time 10d0)))
+    ;; an out-of-order sample lands in order
+    (tf-buffer-set b "map" "base" (tf 0.5 0 0) 11.5d0)
+    (is (approx= 0.75d0 (x (translation (lookup-transform b "map" "base" :time 11.75d0))) 1d-12))))
+
+;;; The motion protocol (no ROS).
+
+(test motion-protocol.round-trips-goals-and-results
+  (let* ((p (make-pose (v 0.1 -0.2 0.85) (yaw 0.3d0)))
+         (g (make-motion-goal :client "/plan" :id 7 :motion :pushing :poses (list p p)
+                              :constraints '(:base :torso) :collision-mode :allow-all
+                              :object :holder :max-velocity 0.02d0))
+         (g2 (decode-motion-goal (encode-motion-goal g))))
+    (is (eq :pushing (motion-goal-motion g2)))
+    (is (= 7 (motion-goal-id g2)))
+    (is (equal '(:base :torso) (motion-goal-constraints g2)))
+    (is (eq :allow-all (motion-goal-collision-mode g2)))
+    (is (eq :holder (motion-goal-object g2)))
+    (is (= 2 (length (motion-goal-poses g2))))
+    (is (approx= 0d0 (pose-distance p (first (motion-goal-poses g2))) 1d-12))
+    (is (approx= 0.02d0 (motion-goal-max-velocity g2) 1d-15))
+    (let ((r (decode-motion-result
+              (encode-motion-result (make-motion-result :client "/plan" :id 7 :status :preempted
+                                                        :reason "cancelled" :pose p :held :wing)))))
+      (is (eq :preempted (motion-result-status r)))
+      (is (equal "cancelled" (motion-result-reason r)))
+      (is (eq :wing (motion-result-held r)))
+      (is (approx= 0d0 (pose-distance p (motion-result-pose r)) 1d-12)))))
+
+(test motion-protocol.rejects-malformed-messages
+  (signals bad-motion-message (decode-motion-goal "not json"))
+  (signals bad-motion-message (decode-motion-goal "{\"protocol\":2,\"id\":1,\"motion\":\"reaching\"}"))
+  (signals bad-motion-message (decode-motion-goal "{\"protocol\":1,\"id\":1,\"motion\":\"flying\"}"))
+  (signals bad-motion-message
+    (decode-motion-goal "{\"protocol\":1,\"id\":1,\"motion\":\"reaching\",\"poses\":[{\"position\":[1,2]}]}"))
+  (signals bad-motion-message
+    (decode-motion-result "{\"protocol\":1,\"id\":1,\"status\":\"fine\"}")))
+
+(test config.rejects-unknown-keys
+  (signals invalid-argument (make-ros-config :wrench-topik "/x"))
+  (is (equal "/ft/wrench" (config-value (make-ros-config) :wrench-topic)))
+  (is (equal "/my/ft" (config-value (make-ros-config :wrench-topic "/my/ft") :wrench-topic))))
+
+;;; Integration: a master per test, one node in this process.
+
+(defvar *port* nil "The master port of this test run (fixed so the node reconnects).")
+(defvar *master* nil "The master CHILD-PROCESS of the running test.")
+
+(defun %uri () (master-uri-for-port *port*))
+
+(defun %config (&rest overrides)
+  (apply #'make-ros-config :master-uri (%uri) :node-name "assembly_test"
+         :sensor-period 0.008d0 overrides))
+
+(defun %poll-until (fn timeout)
+  "Poll FN (a cross-process condition: nothing to synchronise on) until true
+or TIMEOUT seconds; its value or NIL."
+  (let ((deadline (+ (monotonic-seconds) timeout)))
+    (loop (let ((v (funcall fn))) (when v (return v)))
+          (when (> (monotonic-seconds) deadline) (return nil))
+          (sleep 0.02))))
+
+(defun %sim-node-path ()
+  (namestring (asdf:system-relative-pathname "assembly" "scripts/sim-node")))
+
+(defun %start-sim-node (&rest args)
+  "Start scripts/sim-node against this test's master with ARGS."
+  (start-child-process (%sim-node-path)
+                       (list* "--master-uri" (%uri) args)
+                       :name (format nil "sim-node ~{~A~^ ~}" args)
+                       :log (merge-pathnames (format nil "sim-node-~D.log" (random 100000))
+                                             (or *ros-scratch-directory* #p"/tmp/"))))
+
+(defun %wait-for-driver (robot &key (timeout 30))
+  "Wait until the sim node behind ROBOT is up: its motion server is
+connected both ways and fresh wrench readings arrive (polled: the node is
+another process)."
+  (let ((start (fluent-pulse-count *wrench-state-fluent*)))
+    (%poll-until (lambda ()
+                   (and (motion-client-connected-p (ros-robot-motion-client robot))
+                        (> (fluent-pulse-count *wrench-state-fluent*) (+ start 3))))
+                 timeout)))
+
+(defun call-with-ros-world (thunk)
+  (unless *port* (setf *port* (free-port)))
+  (let ((children '()))
+    (unwind-protect
+         (progn
+           (setf *master* (start-master :port *port*))
+           (if (ros-running-p)
+               (is (reconnect-now) "the node did not re-register with the new master")
+               (start-ros :config (%config)))
+           ;; A PLAN-FAILURE is not an ERROR, so FiveAM would not catch it.
+           (handler-case
+               (funcall thunk (lambda (&rest args)
+                                (let ((c (apply #'%start-sim-node args)))
+                                  (push c children)
+                                  c)))
+             (serious-condition (c) (fail "unexpected ~S: ~A" (type-of c) c))))
+      (dolist (c children) (stop-child-process c))
+      (when *master* (stop-master *master*) (setf *master* nil))
+      (label-roslisp-threads))))
+
+(defmacro with-ros-world ((spawn) &body body)
+  "Run BODY with a fresh master on the run's port and this process's node
+registered with it; SPAWN names a function starting a sim node with the
+given command-line strings (stopped by pid afterwards)."
+  `(call-with-ros-world (lambda (,spawn) (declare (ignorable ,spawn)) ,@body)))
+
+(test ros.master-absent-is-a-typed-error-naming-the-uri
+  (let* ((port (free-port))
+         (uri (master-uri-for-port port))
+         (c (handler-case (progn (start-ros :config (make-ros-config :master-uri uri)) nil)
+              (master-unreachable (e) e))))
+    (is (typep c 'master-unreachable))
+    (is (equal uri (and c (master-unreachable-uri c))))
+    (is (search uri (princ-to-string c)))))
+
+(test ros.wrench-topic-to-fluent-drops-stale-and-non-finite
+  (with-timeout-and-leak-check (30)
+    (with-ros-world (spawn)
+      (let* ((fluent (make-fluent :name :test-wrench))
+             (sub (start-wrench-subscriber :topic "/test/wrench" :fluent fluent :max-age 0.5d0))
+             (pub (roslisp:advertise "/test/wrench" "geometry_msgs/WrenchStamped")))
+        (unwind-protect
+             (progn
+               (is (%poll-until (lambda () (plusp (roslisp:num-subscribers pub))) 5))
+               (let ((before (fluent-pulse-count fluent)))
+                 (dotimes (i 10)
+                   (roslisp:publish pub (wrench->msg (make-wrench :force (v 1 2 3) :stamp (ros-time-now))
+                                                     :seq i)))
+                 ;; one stale reading, published last
+                 (roslisp:publish pub (wrench->msg (make-wrench :force (v 9 9 9)
+                                                                :stamp (- (ros-time-now) 5))))
+                 (is (%poll-until (lambda () (= 1 (wrench-dropped-stale sub))) 5))
+                 (is (= 10 (wrench-received sub)))
+                 (is (= 10 (- (fluent-pulse-count fluent) before)))
+                 (is (approx= 2d0 (y (wrench-force (value fluent))) 1d-12)))
+               ;; roslisp cannot serialise a NaN, so hand the callback a decoded message
+               (assembly.ros::%on-wrench
+                sub (roslisp:make-message "geometry_msgs/WrenchStamped"
+                                          (:stamp :header) (ros-time-now)
+                                          (:x :force :wrench) (sb-kernel:make-double-float -524288 0)))
+               (is (= 1 (wrench-dropped-non-finite sub)))
+               (is (= 10 (wrench-received sub))))
+          (stop-wrench-subscriber sub)
+          (roslisp:unadvertise "/test/wrench"))))))
+
+(test ros.zeroing-falls-back-to-software-when-service-absent
+  (with-timeout-and-leak-check (30)
+    (with-ros-world (spawn)
+      (let* ((fluent (make-fluent :name :test-wrench))
+             (sub (start-wrench-subscriber :topic "/test/wrench2" :fluent fluent :max-age 1d0))
+             (pub (roslisp:advertise "/test/wrench2" "geometry_msgs/WrenchStamped")))
+        (unwind-protect
+             (progn
+               (is (%poll-until (lambda () (plusp (roslisp:num-subscribers pub))) 5))
+               (roslisp:publish pub (wrench->msg (make-wrench :force (v 0 0 -4) :stamp (ros-time-now))))
+               (is (%poll-until (lambda () (wrench-raw sub)) 5))
+               (let ((t0 (monotonic-seconds)))
+                 (is (eq :software (zero-over-ros sub :service "/no/such/update_offset"
+                                                      :service-type "std_srvs/Trigger"
+                                                      :timeout 0.3d0)))
+                 (is (< (- (monotonic-seconds) t0) 2d0)))
+               (is (approx= 0d0 (z (wrench-force (value fluent))) 1d-12))
+               ;; the offset applies to later readings
+               (roslisp:publish pub (wrench->msg (make-wrench :force (v 0 0 -5) :stamp (ros-time-now))))
+               (is (%poll-until (lambda () (= 2 (wrench-received sub))) 5))
+               (is (approx= -1d0 (z (wrench-force (value fluent))) 1d-12)))
+          (stop-wrench-subscriber sub)
+          (roslisp:unadvertise "/test/wrench2"))))))
+
+(test ros.logging-robot-node-serves-motions-tf-and-zeroing
+  ;; A logging robot (no physics) in another process: its motions jump to
+  ;; the last pose, which TF must report here; its zeroing service works,
+  ;; and a hanging one times out into software zeroing.
+  (with-timeout-and-leak-check (60)
+    (with-ros-world (spawn)
+      (funcall spawn "--robot" "logging" "--fake-wrench-hz" "125" "--node-name" "sim_a")
+      (funcall spawn "--robot" "logging" "--node-name" "sim_hang" "--zeroing" "hang"
+               "--zeroing-service" "/hang/update_offset" "--wrench-topic" "/hang/wrench")
+      (let ((robot (make-ros-robot :config (%config))))
+        (unwind-protect
+             (progn
+               (is (%wait-for-driver robot) "the sim node did not come up")
+               (let* ((goal (make-pose (v 0.4 0.1 0.9) (yaw 0.5d0)))
+                      (motion (assembly.designators:make-designator
+                               :motion `((:type :reaching) (:poses (,goal))
+                                         (:collision-mode :avoid-all) (:constraints (:base))))))
+                 (assembly.designators:pm-execute robot motion)
+                 (is (%poll-until (lambda ()
+                                    (ignore-errors
+                                     (< (pose-distance goal (measured-gripper-pose robot)) 1d-6)))
+                                  5)
+                     "TF does not show the gripper at the goal")
+                 (is (eq :hardware (zero-wrench-sensor robot))))
+               (let ((t0 (monotonic-seconds)))
+                 (is (roslisp:wait-for-service "/hang/update_offset" 20))
+                 (is (eq :software (zero-over-ros (ros-robot-wrench robot)
+                                                  :service "/hang/update_offset"
+                                                  :service-type "std_srvs/Trigger"
+                                                  :timeout 0.5d0)))
+                 (is (< (- (monotonic-seconds) t0) 3d0))))
+          (close-ros-robot robot))))))
+
+(test ros.master-restart-fails-gated-step-and-reconnects
+  (with-timeout-and-leak-check (60)
+    (with-ros-world (spawn)
+      (funcall spawn "--robot" "logging" "--fake-wrench-hz" "125" "--node-name" "sim_b")
+      (let ((robot (make-ros-robot :config (%config))))
+        (unwind-protect
+             (progn
+               (is (%wait-for-driver robot) "the sim node did not come up")
+               (is (value *master-connected-fluent*))
+               (let ((reconnects (reconnect-count)))
+                 ;; kill the master (by pid) and start another on the same port
+                 (kill-child-process *master*)
+                 (setf *master* nil)
+                 (is (wait-for (assembly.fluents:fl-not *master-connected-fluent*) :timeout 5))
+                 ;; a plan step gated on the master fails while it is gone
+                 (signals ros-connection-lost
+                   (assembly.designators:pm-execute
+                    robot (assembly.designators:make-designator
+                           :motion `((:type :reaching) (:poses (,(make-identity-pose)))))))
+                 (setf *master* (start-master :port *port*))
+                 (is (wait-for *master-connected-fluent* :timeout 10) "no reconnect")
+                 (is (> (reconnect-count) reconnects))
+                 ;; the sim node's registrations are gone with the old master, but
+                 ;; the peer-to-peer connections survive: motions still work
+                 (let ((goal (make-pose (v 0.3 0 1) (make-identity-rotation))))
+                   (assembly.designators:pm-execute
+                    robot (assembly.designators:make-designator
+                           :motion `((:type :reaching) (:poses (,goal)))))
+                   (is (%poll-until (lambda ()
+                                      (ignore-errors
+                                       (< (pose-distance goal (measured-gripper-pose robot)) 1d-6)))
+                                    5)))))
+          (close-ros-robot robot))))))
