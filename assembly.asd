@@ -196,9 +196,10 @@
 
 (defsystem "assembly/ros-tests"
   :description "ROS integration tests (start their own roscore)."
-  :depends-on ("assembly/ros" "assembly/tests")
+  :depends-on ("assembly/ros" "fiveam")
   :pathname "tests/"
-  :components ((:file "ros"))
+  :components ((:file "suite")
+               (:file "ros" :depends-on ("suite")))
   :perform (test-op (o c)
              (unless (uiop:symbol-call :assembly.tests :run-all :suite :ros)
                (error "assembly ROS tests failed"))))
