@@ -155,6 +155,30 @@
         (is (> (z (assembly.transforms:rotate (orientation pose) (v 0 0 1))) 0.9999d0)
             "flat on its face")))))
 
+(defun resting-penetration (stiffness)
+  "How deep a 1 kg box sinks into the ground at rest with contact STIFFNESS."
+  (with-world (w)
+    (let ((ground (make-body w (make-box-shape w 2 2 0.2d0) :pose (p 0 0 -0.1d0)))
+          (box (make-body w (make-box-shape w 0.1d0 0.1d0 0.1d0) :kind :dynamic :mass 1
+                            :pose (p 0 0 0.0501d0))))
+      (declare (ignore ground))
+      (when stiffness (set-body-contact-stiffness box stiffness 200))
+      (step-world w 1d0 :substeps 1000)
+      (- 0.05d0 (z (origin (body-pose box)))))))
+
+(test dynamics.soft-contacts
+  (let ((rigid (resting-penetration nil))
+        (soft (resting-penetration 1d4))
+        (back (with-world (w)
+                (let ((b (make-body w (make-sphere-shape w 0.1d0) :kind :dynamic :mass 1)))
+                  (set-body-contact-stiffness b 1d4)
+                  (set-body-contact-stiffness b nil)
+                  (alive-p b)))))
+    ;; four corner points share the weight: depth ≈ m·g / (4 k)
+    (is (approx= (/ 9.81d0 4d4) soft 1d-6) "soft contact sinks ~,4F mm" (* 1d3 soft))
+    (is (< (abs rigid) 1d-6) "rigid contact: ~,4F mm" (* 1d3 rigid))
+    (is-true back)))
+
 (test dynamics.kinematic-velocity-from-motion
   (with-world (w)
     (let ((k (make-body w (make-box-shape w 0.1d0 0.1d0 0.1d0) :kind :kinematic)))

@@ -270,3 +270,19 @@ so its contacts and joint feedback would go stale."
   (%call 'set-body-sleeping
          (assembly.%bullet:body-set-sleeping (%ptr body 'set-body-sleeping) (if allowed 1 0)))
   body)
+
+(defun set-body-contact-stiffness (body stiffness &optional (damping 0d0))
+  "Make the contacts of BODY soft: every contact point pushes back with
+STIFFNESS (N/m) times its penetration plus DAMPING (N·s/m) times its
+approach speed (btCollisionObject::setContactStiffnessAndDamping), so a flat
+partial face contact spreads its load over its points.  STIFFNESS NIL or
+<= 0 restores Bullet's rigid contacts.  Existing contacts of BODY are
+dropped and rebuilt at the next step."
+  (let ((k (if stiffness (%d stiffness 'stiffness 'set-body-contact-stiffness) 0d0))
+        (d (%d damping 'damping 'set-body-contact-stiffness)))
+    (when (minusp d)
+      (error 'invalid-argument :name 'damping :value damping :expected "a real >= 0"))
+    (%call 'set-body-contact-stiffness
+           (assembly.%bullet:body-set-contact-stiffness
+            (%ptr body 'set-body-contact-stiffness) k d)))
+  body)

@@ -25,6 +25,7 @@
    #:body-set-velocity #:body-get-velocity #:body-set-material #:body-get-material
    #:body-mass #:body-aabb #:body-set-filter #:body-get-filter
    #:body-set-pair-collision #:body-apply-force #:body-clear-forces #:body-set-sleeping
+   #:body-set-contact-stiffness
    #:constraint-fixed #:constraint-spring6 #:spring6-set-limit #:spring6-set-spring
    #:spring6-set-equilibrium #:constraint-destroy #:constraint-feedback
    #:contact-pair #:contact-world #:closest-points #:convex-distance
@@ -66,6 +67,7 @@ thread at a time.")
    #:body-mass #:body-friction #:body-restitution #:body-damping #:set-body-material
    #:body-aabb #:body-collision-filter #:set-body-collision-filter
    #:set-pair-collision #:apply-force #:clear-forces #:set-body-sleeping
+   #:set-body-contact-stiffness
    ;; constraints
    #:constraint #:constraint-world #:constraint-body-a #:constraint-body-b
    #:constraint-kind #:make-fixed-constraint #:make-spring-constraint

@@ -284,6 +284,12 @@
   (b :pointer)
   (allowed :int))
 
+(cffi:defcfun ("ab_body_set_contact_stiffness" body-set-contact-stiffness) :int
+  "Raw ab_body_set_contact_stiffness (c/assembly_bullet.h; soft contacts, stiffness <= 0 restores rigid contacts).  Returns the shim status: 0, or a negative code with LAST-ERROR set."
+  (b :pointer)
+  (stiffness :double)
+  (damping :double))
+
 (cffi:defcfun ("ab_constraint_fixed" constraint-fixed) :int
   "Raw ab_constraint_fixed (c/assembly_bullet.h; constraints; b may be NULL (then A is tied to the fixed world)).  Returns the shim status: 0, or a negative code with LAST-ERROR set."
   (w :pointer)

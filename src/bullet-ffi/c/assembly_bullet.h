@@ -123,6 +123,10 @@ int ab_body_set_pair_collision(ab_body *a, ab_body *b, int enabled);
 int ab_body_apply_force(ab_body *b, const double *force3, const double *torque3);
 int ab_body_clear_forces(ab_body *b);
 int ab_body_set_sleeping(ab_body *b, int allowed);
+/* soft contacts: every contact point of b pushes with stiffness (N/m) times its
+   penetration plus damping (N s/m) times its approach speed; stiffness <= 0 restores
+   Bullet's rigid contacts */
+int ab_body_set_contact_stiffness(ab_body *b, double stiffness, double damping);
 
 /* constraints; b may be NULL (then A is tied to the fixed world) */
 int ab_constraint_fixed(ab_world *w, ab_body *a, ab_body *b, const double *frame_a7,

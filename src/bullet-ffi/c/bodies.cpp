@@ -258,4 +258,27 @@ int ab_body_set_sleeping(ab_body *b, int allowed) {
   })
 }
 
+int ab_body_set_contact_stiffness(ab_body *b, double stiffness, double damping) {
+  AB_GUARD({
+    need_body(b);
+    need_finite(stiffness, "contact stiffness");
+    need_finite(damping, "contact damping");
+    need(damping >= 0, "contact damping must not be negative");
+    btRigidBody *rb = b->body;
+    if (stiffness > 0) {
+      rb->setContactStiffnessAndDamping(stiffness, damping);
+    } else {
+      rb->setCollisionFlags(rb->getCollisionFlags() &
+                            ~btCollisionObject::CF_HAS_CONTACT_STIFFNESS_DAMPING);
+    }
+    // existing manifold points keep the old values: drop them
+    btBroadphaseProxy *proxy = rb->getBroadphaseHandle();
+    if (proxy) {
+      btDiscreteDynamicsWorld *dyn = b->world->dyn;
+      dyn->getBroadphase()->getOverlappingPairCache()->cleanProxyFromPairs(proxy,
+                                                                           dyn->getDispatcher());
+    }
+  })
+}
+
 }  // extern "C"
