@@ -162,6 +162,7 @@ node.  Runs until STOP returns true; starts and stops the node."
     (:scene :string nil)
     (:fake-wrench-hz :real 0d0)
     (:ft-driver :flag nil) (:in-topic :string "/sim/ft_raw")
+    (:bench-publisher :flag nil) (:rate :real 1000d0) (:count :integer 10000)
     (:tf-rate :real 50d0))
   "Options of scripts/sim-node (see its header).")
 
@@ -205,9 +206,14 @@ SIGTERM/SIGINT, exit."
              (setf stop t)))
       (sb-sys:enable-interrupt sb-unix:sigterm #'on-signal)
       (sb-sys:enable-interrupt sb-unix:sigint #'on-signal))
-    (if (getf opts :ft-driver)
+    (cond
+      ((getf opts :bench-publisher)
+       (run-bench-publisher :config (%config-from-options opts "assembly_bench_publisher")
+                            :rate (getf opts :rate) :count (getf opts :count)))
+      ((getf opts :ft-driver)
         (run-ft-driver :config (%config-from-options opts "assembly_ft_driver")
-                       :in-topic (getf opts :in-topic) :stop stop-fn)
+                       :in-topic (getf opts :in-topic) :stop stop-fn))
+      (t
         (let* ((robot (%make-node-robot opts))
                (config (%config-from-options opts "assembly_sim"))
                (fake (and (plusp (getf opts :fake-wrench-hz))
@@ -218,5 +224,33 @@ SIGTERM/SIGINT, exit."
                                    :zeroing (getf opts :zeroing)
                                    :tf-rate (getf opts :tf-rate) :stop stop-fn)
             (setf stop t)
-            (when fake (bt:join-thread fake)))))
+            (when fake (bt:join-thread fake))))))
     (sb-ext:exit :code 0 :abort t)))
+
+(defun run-bench-publisher (&key (config (make-ros-config :node-name "assembly_bench_publisher"))
+                              (topic (config-value config :wrench-topic))
+                              (rate 1000d0) (count 10000) (connect-timeout 30))
+  "Publish COUNT WrenchStamped on TOPIC at RATE Hz (header seq 1…COUNT,
+stamped at publication), once a subscriber is connected; then stop.  Paced
+against the monotonic clock, so a late tick is followed by a quick one.
+Used by bench/ros.lisp; returns the number published."
+  (setf (sb-ext:bytes-consed-between-gcs) (* 256 1024 1024)) ; fewer GC pauses
+  (start-ros :config config :from-parameters nil)
+  (unwind-protect
+       (let ((pub (roslisp:advertise topic "geometry_msgs/WrenchStamped"))
+             (deadline (+ (monotonic-seconds) connect-timeout))
+             (period (/ 1d0 rate)))
+         (loop until (or (plusp (roslisp:num-subscribers pub)) (> (monotonic-seconds) deadline))
+               do (sleep 0.01))
+         (sleep 0.5)                    ; let the subscriber settle
+         (let ((next (monotonic-seconds)) (force (make-3d-vector 0.5 -0.25 1))
+               (torque (make-3d-vector 0.01 0.02 0.03)))
+           (loop for i from 1 to count
+                 do (roslisp:publish pub (wrench->msg (make-wrench :force force :torque torque)
+                                                      :seq i :stamp (ros-time-now)))
+                    (incf next period)
+                    (let ((wait (- next (monotonic-seconds))))
+                      (when (plusp wait) (sleep wait))))
+           (sleep 0.5)
+           count))
+    (stop-ros)))

@@ -1,0 +1,83 @@
+;;;; scripts/bench ros [--json FILE] [--rate HZ] [--seconds S]
+;;;;
+;;;; Wrench topic → *WRENCH-STATE-FLUENT* latency and loss across processes
+;;;; through a private ROS master: another process (scripts/sim-node
+;;;; --bench-publisher) publishes geometry_msgs/WrenchStamped at RATE Hz for
+;;;; SECONDS, stamped at publication; this process's wrench subscriber
+;;;; writes each into the fluent and records stamp → fluent-written time.
+;;;; Both processes share the machine's clock.  Targets: p99 ≤ 2000 µs,
+;;;; 0 dropped.
+
+(handler-bind ((warning #'muffle-warning))
+  (let ((*standard-output* (make-broadcast-stream)))
+    (asdf:load-system "assembly/ros")))
+
+(in-package #:assembly.ros)
+
+(defun bench-ros (&key (rate 1000d0) (seconds 10d0) json)
+  ;; Fewer, not longer, nursery collections: GC pauses are the latency tail.
+  (setf (sb-ext:bytes-consed-between-gcs) (* 256 1024 1024))
+  (let* ((count (round (* rate seconds)))
+         (port (free-port))
+         (script (namestring (asdf:system-relative-pathname "assembly" "scripts/sim-node")))
+         (topic "/bench/wrench"))
+    (multiple-value-bind (master uri) (start-master :port port)
+      (let ((publisher nil) (sub nil))
+        (unwind-protect
+             (progn
+               (start-ros :config (make-ros-config :master-uri uri :node-name "assembly_bench"
+                                                   :max-wrench-age 1d0))
+               (setf sub (start-wrench-subscriber :topic topic :max-age 1d0
+                                                  :fluent (make-fluent :name :bench-wrench)
+                                                  :record-latencies count))
+               (setf publisher
+                     (start-child-process script (list "--bench-publisher" "--master-uri" uri
+                                                       "--wrench-topic" topic
+                                                       "--rate" (princ-to-string rate)
+                                                       "--count" (princ-to-string count))
+                                          :name "bench publisher"))
+               ;; Wait for the whole run (another process: poll).
+               (let ((deadline (+ (monotonic-seconds) seconds 60)) (last -1) (still 0))
+                 (loop (let ((n (wrench-received sub)))
+                         (when (>= n count) (return))
+                         (when (> (monotonic-seconds) deadline) (return))
+                         ;; the publisher finished and nothing more arrives
+                         (if (and (= n last) (not (child-process-alive-p publisher)))
+                             (when (> (incf still) 20) (return))
+                             (setf still 0 last n)))
+                       (sleep 0.1)))
+               (multiple-value-bind (lat seqs) (wrench-latencies sub)
+                 (let* ((received (length lat))
+                        (unique (length (remove-duplicates (coerce seqs 'list))))
+                        (dropped (- count unique))
+                        (p50 (percentile lat 50)) (p90 (percentile lat 90))
+                        (p99 (percentile lat 99)) (mx (if (plusp received) (reduce #'max lat) 0)))
+                   (format t "~&ROS wrench topic -> fluent, ~D msgs at ~,0F Hz over ~,1F s (separate publisher process)~%"
+                           count rate seconds)
+                   (format t "~&  ~28A ~12@A~%" "figure" "value")
+                   (loop for (k v) in `(("latency p50 (us)" ,p50) ("latency p90 (us)" ,p90)
+                                        ("latency p99 (us)" ,p99) ("latency max (us)" ,mx)
+                                        ("received" ,received) ("dropped" ,dropped)
+                                        ("dropped stale" ,(wrench-dropped-stale sub)))
+                         do (format t "  ~28A ~12,1F~%" k v))
+                   (format t "~&  targets: p99 <= 2000 us ~:[MISSED~;met~], 0 dropped ~:[MISSED~;met~]~%"
+                           (<= p99 2000) (zerop dropped))
+                   (when json
+                     (write-json-file json
+                                      (list :wrench_to_fluent_latency_us_p50 p50
+                                            :wrench_to_fluent_latency_us_p90 p90
+                                            :wrench_to_fluent_latency_us_p99 p99
+                                            :wrench_to_fluent_latency_us_max mx
+                                            :dropped_at_1khz (if (= rate 1000d0) dropped nil)
+                                            :dropped dropped :received received :sent count
+                                            :rate_hz rate :seconds seconds)))
+                   (and (<= p99 2000) (zerop dropped)))))
+          (when publisher (stop-child-process publisher))
+          (when sub (stop-wrench-subscriber sub))
+          (stop-ros)
+          (stop-master master))))))
+
+(let ((opts (parse-command-line (script-args)
+                                '((:json :string nil) (:rate :real 1000d0) (:seconds :real 10d0)))))
+  (bench-ros :rate (getf opts :rate) :seconds (getf opts :seconds) :json (getf opts :json))
+  (sb-ext:exit :code 0 :abort t))
