@@ -353,7 +353,13 @@
         (is (approx= 0.1d0 (x pa) 1d-9))
         (is (approx= 0.4d0 (x pb) 1d-9))
         (is (v~ n (v -1 0 0) 1d-9)))
-      (is (approx= 0.26d0 (convex-distance hull (p 0 0 0) box (p 0.5d0 0 0)) 1d-9)))))
+      (is (approx= 0.26d0 (convex-distance hull (p 0 0 0) box (p 0.5d0 0 0)) 1d-9))
+      ;; a compound and a triangle mesh, world-free
+      (let ((pair (make-compound-shape w (list (list (p 0 0 0.3d0) box) (list (p 0 0 -0.3d0) hull))))
+            (floor-mesh (make-triangle-mesh-shape w '((-1 -1 0) (1 -1 0) (1 1 0) (-1 1 0))
+                                                  '((0 1 2) (0 2 3)))))
+        (is (approx= (- 1d0 0.3d0 0.1d0)
+                     (convex-distance pair (p 0 0 1) floor-mesh (p 0 0 0) :geometry :exact) 1d-9))))))
 
 (test queries.closest-points-compound-and-mesh
   (with-world (w)
@@ -452,7 +458,7 @@
           (signals bullet-error
             (make-compound-shape w (list (list (p 0 0 0) s) (list (p 0 0 0) foreign))))))
       (signals bullet-error (make-box-shape w 1 1 1 :margin 0.9d0))
-      (signals bullet-error (convex-distance mesh (p 0 0 0) s (p 0 0 0)))
+      (signals bullet-error (convex-distance mesh (p 0 0 0) mesh (p 0 0 1)))
       (is (equal before (counts w)) "~A after failures, ~A before" (counts w) before)
       (let ((e (handler-case (make-body w mesh :kind :dynamic :mass 1) (bullet-error (e) e))))
         (is (eq 'make-body (bullet-error-operation e)))

@@ -133,7 +133,7 @@ Compounds are searched child by child, triangle meshes triangle by triangle
 (defun convex-distance (shape-a pose-a shape-b pose-b &key (geometry :bullet))
   "GJK/EPA between SHAPE-A at POSE-A and SHAPE-B at POSE-B, no body or world
 involved (the shapes may belong to any worlds; compounds are searched child
-by child).  Returns (values signed-distance point-on-a point-on-b normal),
+by child, a triangle mesh triangle by triangle, not two meshes).  Returns (values signed-distance point-on-a point-on-b normal),
 the normal on B pointing towards A.  GEOMETRY :bullet (margins as Bullet has
 them) or :exact (see the file header)."
   (%check-pose pose-a 'pose-a)

@@ -151,6 +151,8 @@ int ab_contact_world(ab_world *w, ab_body *a, double threshold, double *out, int
                      int capacity, int *out_count);
 int ab_closest_points(ab_world *w, ab_body *a, ab_body *b, double max_distance, int geometry,
                       double *out10, int *out_found);
+/* closest points of two shapes at two poses, no world involved: convex shapes,
+   compounds (child by child) and a triangle mesh against a non-mesh */
 int ab_convex_distance(ab_shape *a, const double *pose_a7, ab_shape *b, const double *pose_b7,
                        int geometry, double *out10);
 /* sweep a convex shape from pose to pose against the world (skip = body to ignore, may be

@@ -266,7 +266,8 @@ int ab_convex_distance(ab_shape *a, const double *pa, ab_shape *b, const double 
                        int geometry, double *out10) {
   AB_GUARD({
     need_shape(a); need_shape(b);
-    need(a->shape->isConvex() && b->shape->isConvex(), "convex distance needs convex shapes");
+    need(!(a->shape->isConcave() && b->shape->isConcave()),
+         "no distance between two triangle meshes");
     need_pose(pa, "pose A"); need_pose(pb, "pose B");
     need(out10 != nullptr, "null out-parameter");
     need(geometry == AB_GEOMETRY_BULLET || geometry == AB_GEOMETRY_EXACT, "unknown geometry mode");
