@@ -295,9 +295,9 @@ the unit direction and F."
             (declare (ignore point))
             (let ((bias (- 0.0123d0 travel)))
               (ecase kind
-                ((:box-box :tilted-moving)  ; about a millimetre early (thesis: 1.0-1.7 mm)
+                ((:box-box :tilted-moving :hull-box) ; about a millimetre early (thesis: 1.0-1.7 mm)
                  (fiveam:is (<= 0.8d-3 bias 2.0d-3) "~S ~S bias ~,2F mm" kind dir (* 1d3 bias)))
-                ((:hull-box :tilted-target) ; hull margins lie outside: earlier still
+                (:tilted-target             ; tilted hull margins lie outside: earlier still
                  (fiveam:is (<= 1.5d-3 bias 4.0d-3) "~S ~S bias ~,2F mm" kind dir (* 1d3 bias)))
                 (:compound                  ; only overlapping child AABBs: late
                  (fiveam:is (<= -1.0d-3 bias -0.1d-3) "~S ~S bias ~,2F mm" kind dir (* 1d3 bias)))))
