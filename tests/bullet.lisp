@@ -185,7 +185,11 @@
       (dotimes (i 5)
         (setf (body-pose k) (p (* 0.001d0 (1+ i)) 0 0))
         (step-world w 0.001d0))
-      (is (v~ (body-linear-velocity k) (v 1 0 0) 1d-6) "1 mm per 1 ms step is 1 m/s"))))
+      (is (v~ (body-linear-velocity k) (v 1 0 0) 1d-6) "1 mm per 1 ms step is 1 m/s")
+      (teleport-body k (p 0.5d0 0 0))
+      (step-world w 0.001d0)
+      (is (v~ (body-linear-velocity k) (v 0 0 0) 1d-12) "a teleport carries no velocity")
+      (is (v~ (origin (body-pose k)) (v 0.5d0 0 0) 1d-12)))))
 
 (test dynamics.gravity-and-step-validation
   (with-world (w :gravity '(0 0 -1))

@@ -114,6 +114,17 @@ gets the velocity of the motion at the next step; a static one just jumps."
     (%call '(setf body-pose) (assembly.%bullet:body-set-pose (%ptr body '(setf body-pose)) p)))
   pose)
 
+(defun teleport-body (body pose)
+  "Move BODY to POSE and stop it (zero linear and angular velocity).  Unlike
+(SETF BODY-POSE), a kinematic body then starts the next step at rest instead
+of with the velocity of the jump (which would, e.g., spike the damping force
+of a spring attached to it)."
+  (%check-pose pose 'pose)
+  (%with-doubles (p 7)
+    (%pose->buffer pose p)
+    (%call 'teleport-body (assembly.%bullet:body-teleport (%ptr body 'teleport-body) p)))
+  pose)
+
 (defun body-pose-into (body buffer)
   "Write the pose of BODY into BUFFER, a (SIMPLE-ARRAY DOUBLE-FLOAT (7)), as
 x y z qx qy qz qw, without consing; returns BUFFER."

@@ -21,7 +21,7 @@
    #:shape-triangle-mesh #:shape-hacd #:shape-destroy #:shape-kind
    #:shape-set-margin #:shape-get-margin #:shape-dimensions
    #:shape-hull-point-count #:shape-hull-points #:shape-local-aabb
-   #:body-create #:body-destroy #:body-id #:body-set-pose #:body-get-pose
+   #:body-create #:body-destroy #:body-id #:body-set-pose #:body-get-pose #:body-teleport
    #:body-set-velocity #:body-get-velocity #:body-set-material #:body-get-material
    #:body-mass #:body-aabb #:body-set-filter #:body-get-filter
    #:body-set-pair-collision #:body-apply-force #:body-clear-forces #:body-set-sleeping
@@ -63,7 +63,7 @@ thread at a time.")
    ;; bodies
    #:body #:body-world #:body-shape #:body-kind #:body-id #:body-user-data
    #:make-body #:destroy-body #:body-pose #:body-pose-values #:set-body-pose-values
-   #:body-pose-into #:body-linear-velocity #:body-angular-velocity
+   #:body-pose-into #:teleport-body #:body-linear-velocity #:body-angular-velocity
    #:body-mass #:body-friction #:body-restitution #:body-damping #:set-body-material
    #:body-aabb #:body-collision-filter #:set-body-collision-filter
    #:set-pair-collision #:apply-force #:clear-forces #:set-body-sleeping

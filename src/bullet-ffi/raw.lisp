@@ -217,6 +217,11 @@
   (b :pointer)
   (out7 :pointer))
 
+(cffi:defcfun ("ab_body_teleport" body-teleport) :int
+  "Raw ab_body_teleport (c/assembly_bullet.h; jump to a pose with zero velocity, kinematic bodies too).  Returns the shim status: 0, or a negative code with LAST-ERROR set."
+  (b :pointer)
+  (pose7 :pointer))
+
 (cffi:defcfun ("ab_body_set_velocity" body-set-velocity) :int
   "Raw ab_body_set_velocity (c/assembly_bullet.h; bodies).  Returns the shim status: 0, or a negative code with LAST-ERROR set."
   (b :pointer)

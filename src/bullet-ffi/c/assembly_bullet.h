@@ -110,6 +110,9 @@ int ab_body_destroy(ab_body *b);
 int ab_body_id(ab_body *b, int *out);
 int ab_body_set_pose(ab_body *b, const double *pose7);
 int ab_body_get_pose(ab_body *b, double *out7);
+/* jump to pose7 with zero velocity, also for a kinematic body (whose next step
+   would otherwise derive a velocity from the jump) */
+int ab_body_teleport(ab_body *b, const double *pose7);
 int ab_body_set_velocity(ab_body *b, const double *linear3, const double *angular3);
 int ab_body_get_velocity(ab_body *b, double *out6);
 int ab_body_set_material(ab_body *b, double friction, double restitution,

@@ -100,6 +100,23 @@ int ab_body_set_pose(ab_body *b, const double *pose7) {
   })
 }
 
+int ab_body_teleport(ab_body *b, const double *pose7) {
+  AB_GUARD({
+    need_body(b);
+    need_pose(pose7, "body pose");
+    btTransform t = pose_to_transform(pose7);
+    btRigidBody *rb = b->body;
+    rb->setWorldTransform(t);
+    rb->setInterpolationWorldTransform(t);
+    rb->setLinearVelocity(btVector3(0, 0, 0));
+    rb->setAngularVelocity(btVector3(0, 0, 0));
+    rb->setInterpolationLinearVelocity(btVector3(0, 0, 0));
+    rb->setInterpolationAngularVelocity(btVector3(0, 0, 0));
+    if (b->kind == AB_BODY_DYNAMIC) rb->activate(true);
+    b->world->dyn->updateSingleAabb(rb);
+  })
+}
+
 int ab_body_get_pose(ab_body *b, double *out7) {
   AB_GUARD({
     need_body(b); need(out7 != nullptr, "null out-parameter");
