@@ -114,21 +114,24 @@ OFFSET, a cons), pushed with METHOD.  Returns a plist :SUCCESS :PUSHES
 
 (defun run-trials (n function &key (label "trials") (workers (%kernel-workers)) (progress t))
   "Run (FUNCTION i) for i below N across WORKERS lparallel workers and
-return the results in order.  Prints a progress line on *ERROR-OUTPUT*."
+return the results in order.  Prints a progress line on *ERROR-OUTPUT*.
+The event sinks of the caller (e.g. a --log file) are passed on to the
+workers."
   (let* ((done 0) (lock (bt:make-lock "progress")) (t0 (monotonic-seconds))
-         (lparallel:*kernel* (lparallel:make-kernel workers :name "assembly trials")))
+         (sinks *event-sinks*) (err *error-output*)
+         (lparallel:*kernel* (lparallel:make-kernel (max 1 workers) :name "assembly trials")))
     (unwind-protect
          (lparallel:pmap 'list
                          (lambda (i)
-                           (prog1 (funcall function i)
+                           (prog1 (let ((*event-sinks* sinks)) (funcall function i))
                              (bt:with-lock-held (lock)
                                (incf done)
                                (when progress
-                                 (format *error-output* "~C~A: ~D/~D  ~,1F s" #\Return label done n
+                                 (format err "~C~A: ~D/~D  ~,1F s" #\Return label done n
                                          (- (monotonic-seconds) t0))
-                                 (finish-output *error-output*)))))
+                                 (finish-output err)))))
                          (alexandria:iota n))
-      (when progress (format *error-output* "~%"))
+      (when progress (format err "~%") (finish-output err))
       (lparallel:end-kernel :wait t))))
 
 (defun summarise-push-trials (trials wall-s)
@@ -144,3 +147,138 @@ return the results in order.  Prints a progress line on *ERROR-OUTPUT*."
           :pushes_max (if pushes (reduce #'max pushes) 0)
           :wall_s wall-s
           :sim_s (reduce #'+ trials :key (lambda (tr) (getf tr :sim-s 0d0))))))
+
+;;; Classifier trials (Table 4.2, Fig. 4.5, App. A)
+
+(defparameter *classifier-scenarios*
+  '(:thesis-box :chassis-on-holder :bottom-wing-on-chassis :underbody-on-bottom-wing
+    :upper-body-on-underbody :bolt-through-rear)
+  "The scenarios of the classifier experiment: the thesis' Gazebo rig and the
+five airplane steps of Fig. 4.2 / Appendix A.")
+
+(defun %class-offset (class magnitude)
+  (multiple-value-bind (dx dy) (offset-class-vector class)
+    (cons (* dx magnitude) (* dy magnitude))))
+
+(defun classifier-trial (&key (scenario :chassis-on-holder) (class :+x-off) (magnitude 0.01d0)
+                              (sensor :ideal) (seed 0) (jitter 0.25d0) record-trace)
+  "Put the gripper MAGNITUDE metres off its goal in the direction CLASS (plus
+a random sideways JITTER fraction), push down until contact, press, settle
+and classify the wrench with the thesis heuristic and the CoP classifier.
+Returns a plist :TRUE :HEURISTIC :COP (classes or NIL) and :TRACE."
+  (let* ((rs (sb-ext:seed-random-state seed))
+         (off (%class-offset class magnitude))
+         (side (* magnitude jitter (- (random 2d0 rs) 1d0)))
+         (gripper-off (if (member class '(:+x-off :-x-off))
+                          (cons (car off) side) (cons side (cdr off))))
+         ;; the gripper off by +d is the target off by -d from its belief
+         (target-off (cons (- (car gripper-off)) (- (cdr gripper-off))))
+         (rig (if (eq scenario :thesis-box)
+                  (thesis-rig target-off)
+                  (airplane-step-rig scenario target-off))))
+    (with-trial-world (robot belief rig :sensor sensor :seed seed)
+      (let* ((traj (rig-push-trajectory rig))
+             (defaults (%method-defaults :cop))
+             (contact nil) (trace nil))
+        (reach (first traj) :collision-mode :allow-all)
+        (tare-sensor :robot robot)
+        (handler-case (move-until-contact (rest traj) (contact-fluent (getf defaults :trigger)))
+          (force-detected (e) (setf contact (force-detected-pose e))))
+        (if (null contact)
+            (list :true class :heuristic nil :cop nil :trace nil :contact nil)
+            (progn
+              (press-until (remove-if-not (lambda (p) (< (z (origin p)) (z (origin contact)))) traj)
+                           (getf defaults :press))
+              (when record-trace
+                (setf trace (%record-trace (robot-wrench-fluent robot) robot 0.5d0)))
+              (robot-sleep robot (getf defaults :settle))
+              (let* ((lever (contact-lever))
+                     (single (current-task-wrench))
+                     (window (sample-task-wrench (getf defaults :samples)))
+                     (sign (getf rig :contact-sign)))
+                (list :true class :contact t
+                      :heuristic (heuristic-classify single :contact-sign sign)
+                      :cop (cop-classify window :lever lever :contact-sign sign)
+                      :trace trace))))))))
+
+(defun confusion-matrix (pairs &key (classes +offset-classes+))
+  "Rows of counts: for each true class (in CLASSES order) how often each
+class, then NIL (no decision), was predicted.  PAIRS: (true . predicted)."
+  (loop for true in classes
+        collect (append (loop for pred in classes
+                              collect (count-if (lambda (p) (and (eq (car p) true) (eq (cdr p) pred)))
+                                                pairs))
+                        (list (count-if (lambda (p) (and (eq (car p) true) (null (cdr p)))) pairs)))))
+
+(defun matrix-accuracy (matrix)
+  "Diagonal over total of a confusion MATRIX (NIL predictions count as wrong)."
+  (let ((total (reduce #'+ (mapcar (lambda (row) (reduce #'+ row)) matrix)))
+        (diag (loop for row in matrix for i from 0 sum (nth i row))))
+    (if (zerop total) 0d0 (/ diag (float total 1d0)))))
+
+;;; Touch trials (Table 4.3)
+
+(defparameter *touch-scenarios*
+  '((:holder-bare :target :horizontal-holder :height 0.03d0 :directions (:+x :+y))
+    (:bottom-wing-bare :target :bottom-wing :height 0.023d0 :directions (:+x :+y))
+    (:chassis-on-holder-bare :target :chassis :height 0.06d0 :directions (:+x :+y)))
+  "Touch scenarios after thesis §4.2.2: bare fingertips touching the
+horizontal holder's base, the bottom-wing on its holder, the chassis on the
+horizontal holder; each from two perpendicular sides.")
+
+(defparameter *touch-methods* '(:none :thesis :exact :exact-both-sides)
+  "Touch methods compared: no touch, the thesis (pseudo ray cast, two
+touches per side), the exact estimate, and the exact estimate from both
+sides of each axis.")
+
+(defun %touch-rig (scenario offset)
+  (let* ((spec (rest (assoc scenario *touch-scenarios*)))
+         (scene (load-scene))
+         (target (scene-object scene (getf spec :target)))
+         (pose (getf target :pose))
+         ;; a chassis on the horizontal holder: put it there
+         (pose (if (eq (getf spec :target) :chassis)
+                   (step-goal-pose (scene-step scene :chassis-on-holder)
+                                   (getf (scene-object scene :horizontal-holder) :pose))
+                   pose))
+         (true (translate-pose pose :x (car offset) :y (cdr offset))))
+    (list :objects (list (list :name (getf target :name) :type (getf target :type)
+                               :shape (getf target :shape) :pose true))
+          :target (getf target :name) :believed-target pose
+          :gripper-pose (make-pose (v+ (origin pose) (make-3d-vector -0.1d0 -0.1d0 0.12d0))
+                                   (axis-angle->quaternion (make-3d-vector 1 0 0) pi))
+          :height (getf spec :height) :directions (getf spec :directions))))
+
+(defun touch-trial (&key (scenario :holder-bare) (method :exact) (sensor :ideal) (seed 0)
+                         offset)
+  "One touch trial: the target of SCENARIO truly 20–30 mm off (random
+direction from SEED, or OFFSET) from its belief; correct the belief with
+METHOD (see *TOUCH-METHODS*).  Returns :ERROR-X-MM :ERROR-Y-MM (belief −
+truth after), :BEFORE-X-MM :BEFORE-Y-MM, :TOUCHES, :MISSED."
+  (let* ((rs (sb-ext:seed-random-state seed))
+         (offset (or offset (random-planar-offset rs 0.02d0 0.03d0)))
+         (rig (%touch-rig scenario offset))
+         (target (getf rig :target)) (touches 0) (missed nil))
+    (with-trial-world (robot belief rig :sensor sensor :seed seed)
+      (handler-case
+          (dolist (dir (getf rig :directions))
+            (let ((traj-args (list :height (getf rig :height))))
+              (ecase method
+                (:none)
+                ((:thesis :exact)
+                 (touch target dir :method (if (eq method :thesis) :pseudo-raycast :exact)
+                                   :height (getf traj-args :height) :random-state rs)
+                 (incf touches 2))
+                (:exact-both-sides
+                 (touch-both-sides target dir :method :exact :random-state rs
+                                              :height (getf rig :height))
+                 (incf touches 4)))))
+        (plan-failure (e)
+          (setf missed (princ-to-string e))
+          (when *trial-debug* (format *error-output* "~&touch failure: ~A~%" e))))
+      (let* ((b (origin (belief:object-pose target)))
+             (tr (origin (%true-pose robot target)))
+             (b0 (origin (getf rig :believed-target))))
+        (list :error-x-mm (* 1000 (- (x b) (x tr))) :error-y-mm (* 1000 (- (y b) (y tr)))
+              :before-x-mm (* 1000 (- (x b0) (x tr))) :before-y-mm (* 1000 (- (y b0) (y tr)))
+              :touches touches :missed missed)))))

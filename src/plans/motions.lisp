@@ -70,6 +70,14 @@ or :RETRACTING).  Blocks until done; preemptible."
 (defun close-gripper () "Close the gripper." (%perform-motion :closing-gripper))
 (defun open-gripper () "Open the gripper." (%perform-motion :opening-gripper))
 
+(defun gate-sensor (&key (robot *robot*) (periods 3))
+  "The thesis' FL-GATE on ROBOT's wrench fluent, after letting ROBOT's clock
+run for PERIODS sensor periods (a simulated clock only advances while the
+world is stepped, so a sensor that is alive has pulsed just before the
+check).  Signals FLUENT-INACTIVE when the sensor is silent."
+  (robot-sleep robot (* periods *sensor-period*))
+  (fl-gate (robot-wrench-fluent robot)))
+
 ;;; Readings
 
 (defun gripper-pose (&optional (robot *robot*))
@@ -84,16 +92,41 @@ push reaction positive), rotated by the measured sensor orientation."
                          :orientation (orientation (sensor-frame-pose robot))
                          :convention convention)))
 
-(defun sample-task-wrench (n &key (robot *robot*) (convention :auto) (timeout 2d0))
-  "The mean TASK-WRENCH over the next N readings of ROBOT's wrench fluent
-(waits for N pulses; fewer when the sensor stalls for TIMEOUT seconds)."
-  (let ((fluent (robot-wrench-fluent robot)) (samples '()))
-    (dotimes (i n)
-      (unless (wait-for (pulsed fluent) :timeout timeout) (return))
+(defparameter *sensor-period* 0.008d0
+  "Seconds between wrench readings assumed by sampling and gating (125 Hz,
+the thesis' sensor).  Faster sensors are sampled at this rate.")
+
+(defun sample-task-wrench (n &key (robot *robot*) (convention :auto))
+  "The mean TASK-WRENCH over N readings of ROBOT's wrench fluent taken one
+*SENSOR-PERIOD* of robot time apart (ROBOT-SLEEP, so a simulated robot keeps
+stepping while it is sampled)."
+  (let ((samples '()))
+    (dotimes (i (max 1 n))
+      (robot-sleep robot *sensor-period*)
       (push (current-task-wrench :robot robot :convention convention) samples))
-    (if samples
-        (average-task-wrenches samples)
-        (current-task-wrench :robot robot :convention convention))))
+    (average-task-wrenches samples)))
+
+(defparameter *tare-settle* 0.3d0
+  "Seconds of robot time the hand is left to settle before the sensor is
+zeroed: a compliant wrist still swings from the last motion, and a zero
+taken mid-swing offsets every later reading.")
+
+(defun tare-sensor (&key (robot *robot*))
+  "Zero ROBOT's wrench sensor and wait three sensor periods of robot time so
+that the fluent holds a reading taken after the zeroing (a stale pressing
+reading would fire the next contact watcher at once)."
+  (robot-sleep robot *tare-settle*)      ; let the hand stop swinging first
+  (prog1 (zero-wrench-sensor robot)
+    (robot-sleep robot (* 3 *sensor-period*))))
+
+(defun press-until (poses force &key (robot *robot*))
+  "From a contact, keep moving through POSES until the push force exceeds
+FORCE newtons (a guarded motion) or the poses end; the gripper then stays
+there, pressing.  Returns :PRESSED or :END."
+  (handler-case
+      (progn (move-until-contact poses (contact-fluent force :robot robot) :robot robot)
+             :end)
+    (force-detected () :pressed)))
 
 (defun push-force-fluent (&key (robot *robot*))
   "A fluent of the push force (task-frame FZ, newtons) on ROBOT's sensor."
@@ -105,14 +138,28 @@ push reaction positive), rotated by the measured sensor orientation."
                       0d0))
                 (robot-wrench-fluent robot))))
 
-(defun contact-fluent (threshold &key (robot *robot*) (measure :push-force))
+(defparameter *contact-blanking* 0.15d0
+  "Seconds of robot time after a contact watcher is made during which it
+ignores the sensor.  A motion starting from rest jerks the compliant hand:
+its inertia loads the wrist spring with a transient (about v·sqrt(k·m),
+several newtons) that the thesis' 1 N threshold would take for a contact.
+Real controllers blank the same way.")
+
+(defun contact-fluent (threshold &key (robot *robot*) (measure :push-force)
+                                      (blanking *contact-blanking*))
   "A fluent that becomes true on contact: MEASURE :PUSH-FORCE (task-frame FZ
 above THRESHOLD, thesis listing 8) or :AGGREGATE (|Fx|+|Fy|+|Fz| above
-THRESHOLD, thesis listing 12)."
-  (ecase measure
-    (:push-force (fl< threshold (push-force-fluent :robot robot)))
-    (:aggregate (fl< threshold (fl-funcall (lambda (w) (or (aggregate-force w) 0d0))
-                                           (robot-wrench-fluent robot))))))
+THRESHOLD, thesis listing 12).  Readings stamped less than BLANKING seconds
+after now (robot time) are ignored."
+  (let* ((armed (+ (robot-time robot) blanking))
+         (fluent (robot-wrench-fluent robot))
+         (late (fl-funcall (lambda (w) (and w (>= (assembly.platform:wrench-stamp w) armed)))
+                           fluent)))
+    (fl-and late
+            (ecase measure
+              (:push-force (fl< threshold (push-force-fluent :robot robot)))
+              (:aggregate (fl< threshold (fl-funcall (lambda (w) (or (aggregate-force w) 0d0))
+                                                     fluent)))))))
 
 (defun move-until-contact (poses contact &key (robot *robot*) (type :pushing) on-end)
   "Move through POSES while watching the fluent CONTACT.  On contact the

@@ -44,15 +44,24 @@ voters, trajectories) need no robot.")
    #:push-adjust-failed #:push-adjust-failed-attempts #:push-adjust-failed-pushes
    #:move-along #:reach #:retract-to #:close-gripper #:open-gripper #:gripper-pose
    #:current-task-wrench #:sample-task-wrench #:push-force-fluent #:contact-fluent
-   #:move-until-contact #:*motion-guard*
+   #:move-until-contact #:*motion-guard* #:gate-sensor #:tare-sensor #:*sensor-period* #:press-until #:*contact-blanking* #:*tare-settle*
    ;; touch
-   #:*touch-threshold* #:*touch-approach* #:*touch-overshoot* #:*fingertip-shape*
-   #:*grasps* #:touch-trajectory #:update-object-position #:move-object-by
+   #:*touch-threshold* #:*touch-approach* #:*touch-overshoot* #:*fingertip-shape* #:*fingertip-half-extents*
+   #:*grasps* #:touch-trajectory #:reach-over #:update-object-position #:move-object-by
    #:touch #:touch-both-sides #:touch-yaw
    ;; push-adjust
    #:push-adjust #:push-result #:push-result-p #:push-result-success
    #:push-result-pushes #:push-result-attempts #:push-result-classes
    #:push-result-path #:push-result-correction #:push-result-sim-time
    #:push-result-traces #:*push-methods* #:contact-lever
+   ;; experiments
+   #:*trial-debug* #:call-with-trial-world #:with-trial-world #:rig-push-trajectory
+   #:push-adjust-trial #:classifier-trial #:touch-trial #:run-trials
+   #:summarise-push-trials #:confusion-matrix #:matrix-accuracy
+   #:*classifier-scenarios* #:*touch-scenarios* #:*touch-methods*
+   #:thesis-rig #:airplane-step-rig #:random-planar-offset #:*thesis-rig*
+   #:sim-adapter-robot #:make-trial-robot #:destroy-trial-robot #:call-with-trial-robot
+   #:plot-offsets-by-pushes #:plot-adjustment-path #:plot-confusion-matrix
+   #:plot-force-traces #:run-gnuplot #:gnuplot-failed #:*gnuplot*
    ;; bracketing step search (centre-of-pressure method)
    #:cop-search #:make-cop-search #:cop-search-next #:cop-search-correction))

@@ -32,20 +32,18 @@ SIM-TIME (robot seconds), TRACES (when recorded: per contact a list of
   "Per-method defaults: trigger force (N), samples averaged after settling,
 settle time (s), classifier."
   (ecase method
-    (:thesis (list :trigger 1d0 :samples 1 :settle 0.3d0 :classifier :heuristic))
-    (:voting (list :trigger 1d0 :samples 5 :settle 0.3d0 :classifier :cop))
-    (:cop (list :trigger 2d0 :samples 10 :settle 0.3d0 :classifier :cop))
-    (:spiral (list :trigger 2d0 :samples 1 :settle 0d0 :classifier nil))))
+    (:thesis (list :trigger 1d0 :press 3d0 :samples 1 :settle 0.3d0 :classifier :heuristic))
+    (:voting (list :trigger 1d0 :press 3d0 :samples 5 :settle 0.2d0 :classifier :cop))
+    (:cop (list :trigger 2d0 :press 6d0 :samples 10 :settle 0.2d0 :classifier :cop))
+    (:spiral (list :trigger 2d0 :press nil :samples 1 :settle 0d0 :classifier nil))))
 
 (defun %record-trace (fluent robot duration)
-  "Samples (time fx fy fz tx ty tz) of FLUENT for DURATION robot seconds."
-  (let ((t0 (robot-time robot)) (out '()))
-    (loop while (< (- (robot-time robot) t0) duration)
-          do (unless (wait-for (pulsed fluent) :timeout 1d0) (return))
-             (let* ((w (value fluent)) (f (wrench-force w)) (tq (wrench-torque w)))
-               (push (list (- (robot-time robot) t0) (x f) (y f) (z f) (x tq) (y tq) (z tq))
-                     out)))
-    (nreverse out)))
+  "Samples (time fx fy fz tx ty tz) of FLUENT every *SENSOR-PERIOD* for
+DURATION robot seconds (the robot holds still meanwhile)."
+  (loop for elapsed from 0d0 below duration by *sensor-period*
+        collect (let* ((w (value fluent)) (f (wrench-force w)) (tq (wrench-torque w)))
+                  (list elapsed (x f) (y f) (z f) (x tq) (y tq) (z tq)))
+        do (robot-sleep robot *sensor-period*)))
 
 (defun contact-lever (&key (robot *robot*))
   "The height (m, negative: below) of the held part's lowest point relative
@@ -62,16 +60,17 @@ when nothing is held."
             (- (+ (z lo) (- (z (origin at-gripper)) (z (origin believed))))
                (z (origin (sensor-frame-pose robot)))))))))
 
-(defun push-adjust (trajectory &key (method :thesis) (step 0.1d0) trigger samples settle
+(defun push-adjust (trajectory &key (method :thesis) (step 0.1d0) trigger (press :default) samples settle
                                     classifier (max-attempts 100) (contact-sign 1)
                                     (lever :auto) (search-radius 0.04d0) seat-tolerance
-                                    (hop 0.01d0) (retare-height 0.004d0)
+                                    (hop 0.012d0) (retare-height 0.01d0)
                                     (spiral-pitch 0.002d0) (random-state *random-state*)
                                     (robot *robot*) record-traces (trace-duration 0.5d0))
   "Push the held part along TRAJECTORY (tool poses ending at the goal) and
 correct the gripper from contact wrenches until the end is reached, with
 METHOD (:THESIS :VOTING :COP :SPIRAL, see the file header).  STEP: the fixed
-shift per trusted class (:THESIS, :VOTING).  TRIGGER (N), SAMPLES, SETTLE
+shift per trusted class (:THESIS, :VOTING).  TRIGGER (N, contact), PRESS
+(N, the load under which the wrench is read; NIL: none), SAMPLES, SETTLE
 (s) and CLASSIFIER (:HEURISTIC or :COP) default per method.  CONTACT-SIGN
 -1 for a peg into a hole; LEVER: contact height below the sensor (m,
 negative) for the CoP's friction correction, :AUTO for CONTACT-LEVER.  A contact within
@@ -87,6 +86,7 @@ PUSH-RESULT; signals PUSH-ADJUST-FAILED after MAX-ATTEMPTS."
   (let* ((defaults (%method-defaults method))
          (trigger (check-finite (or trigger (getf defaults :trigger)) 'trigger))
          (samples (or samples (getf defaults :samples)))
+         (press (if (eq press :default) (getf defaults :press) press))
          (settle (check-finite (or settle (getf defaults :settle)) 'settle))
          (classifier (or classifier (getf defaults :classifier)))
          (voter (case method
@@ -123,6 +123,12 @@ PUSH-RESULT; signals PUSH-ADJUST-FAILED after MAX-ATTEMPTS."
                                       :pose (pose->list contact-pose))
                  (when (<= contact-z (+ goal-z seat))
                    (finish t))
+                 ;; keep pushing until the contact carries PRESS newtons
+                 ;; (the thesis' arm kept pressing; a guarded stop at the
+                 ;; first newton leaves the part barely loaded)
+                 (when press
+                   (press-until (remove-if-not (lambda (p) (< (z (origin p)) contact-z)) current)
+                                press :robot robot))
                  (when record-traces
                    (push (%record-trace fluent robot trace-duration) (push-result-traces result)))
                  (when (plusp settle) (robot-sleep robot settle))
@@ -164,8 +170,8 @@ PUSH-RESULT; signals PUSH-ADJUST-FAILED after MAX-ATTEMPTS."
                      (retry))
                    (finish nil)))))
           (incf (push-result-attempts result))
-          (fl-gate fluent)
+          (gate-sensor :robot robot)
           (reach (first current) :collision-mode :allow-all)
-          (zero-wrench-sensor robot)
+          (tare-sensor :robot robot)
           (move-until-contact (rest current) (contact-fluent trigger :robot robot) :robot robot)
           (finish t))))))

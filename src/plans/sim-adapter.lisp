@@ -82,7 +82,7 @@ to a fluent of its own."
              (assembly.sim:sim-move-gripper sim (prop :poses) :motion type :watch-sensor t)))
         (:closing-gripper (assembly.sim:sim-set-opening sim 0d0))
         (:opening-gripper (assembly.sim:sim-set-opening sim 0.08d0))
-        (:grasping (assembly.sim:sim-grasp sim (prop :object) :tolerance 0.1d0))
+        (:grasping (assembly.sim:sim-grasp sim (prop :object) :tolerance 1d0))
         (:releasing (assembly.sim:sim-release sim))
         (:detecting (assembly.sim:sim-detect sim (prop :object)))))))
 

@@ -14,17 +14,30 @@
 (defparameter *touch-threshold* 1d0
   "Summed |force| (N) that counts as contact for a touch (listing 12).")
 
-(defparameter *touch-approach* 0.03d0
+(defparameter *touch-approach* 0.045d0
   "How far (m) before the believed surface a touch trajectory starts.")
 
 (defparameter *touch-overshoot* 0.035d0
   "How far (m) beyond the believed surface a touch trajectory ends (the
 thesis over-estimates the goal so that it reaches a target further away).")
 
-(defparameter *fingertip-shape* '(:box 0.02 0.02 0.02)
-  "The closed fingertips as a shape in the tool frame (centred on it), used
-as the moving body of the contact estimate when nothing is held.  Set it to
-the robot's true fingertip geometry.")
+(defparameter *fingertip-shape*
+  (list :compound (list (make-pose (make-3d-vector 0 0 -0.02d0) (make-identity-rotation))
+                        '(:box 0.024d0 0.02d0 0.04d0)))
+  "The closed fingertips as a shape description in the tool frame, used as
+the moving body of the contact estimate when nothing is held: the simulated
+robot's two 12 x 20 x 40 mm fingers closed, reaching 40 mm back from the
+tool origin.  Set it to the robot's true fingertip geometry.")
+
+(defparameter *fingertip-half-extents* '(0.012d0 0.01d0)
+  "Half the closed fingertips' width along the tool's x and y axes (m).")
+
+(defun %fingertip-extent (direction)
+  "How far the fingertips reach from the tool origin along DIRECTION (a
+gripper pointing down has tool x along world x, tool y along world -y)."
+  (ecase direction
+    ((:+x :-x) (first *fingertip-half-extents*))
+    ((:+y :-y) (second *fingertip-half-extents*))))
 
 (defvar *grasps* (make-hash-table)
   "Held object name → its believed pose in the tool frame (a pose), recorded
@@ -63,7 +76,7 @@ ORIENTATION (default pointing down)."
            (sign (if positive 1d0 -1d0))
            (cx (/ (+ (x lo) (x hi)) 2)) (cy (/ (+ (y lo) (y hi)) 2))
            (z (or height (- (z hi) 0.01d0)))
-           (half (/ (second *fingertip-shape*) 2)))
+           (half (%fingertip-extent direction)))
       (flet ((at (along)
                (let ((a (+ face (* sign (- along half)))))
                  (make-pose (ecase direction
@@ -71,6 +84,20 @@ ORIENTATION (default pointing down)."
                               ((:+y :-y) (make-3d-vector (+ cx lateral) a z)))
                             orientation))))
         (make-linear-trajectory (at (- approach)) (at overshoot) :count count)))))
+
+(defun reach-over (pose target &key (robot *robot*) (clearance 0.05d0))
+  "Reach POSE by way of poses CLEARANCE metres above TARGET's believed top:
+up from where the gripper is, across, and down, so that going round to
+another side of TARGET does not sweep through it."
+  (multiple-value-bind (lo hi) (belief:object-aabb target)
+    (declare (ignore lo))
+    (let* ((here (gripper-pose robot))
+           (safe (max (z (origin here)) (z (origin pose)) (+ (z hi) clearance)))
+           (up (make-pose (make-3d-vector (x (origin here)) (y (origin here)) safe)
+                          (orientation here)))
+           (over (make-pose (make-3d-vector (x (origin pose)) (y (origin pose)) safe)
+                            (orientation pose))))
+      (move-along (list up over pose) :type :reaching :collision-mode :avoid-all))))
 
 (defun update-object-position (target direction &key (method :exact) (robot *robot*)
                                                      (gripper-pose (gripper-pose robot))
@@ -96,9 +123,10 @@ find the contact within the estimator's window."
                   (belief:exact-contact-point moving target u :pose pose :retract retract
                                                               :range 0.06d0)
                 (declare (ignore point))
-                ;; touching at POSE: the belief's surface lies (retract -
-                ;; travel) before it, so the object moves that far along U
-                (* (- retract travel) (%axis-component u direction))))
+                ;; TRAVEL is measured from POSE: the belief has the contact
+                ;; TRAVEL metres along U from where the gripper really is in
+                ;; contact, so the object moves by -TRAVEL along U
+                (* (- travel) (%axis-component u direction))))
              (:pseudo-raycast
               (let* ((actual
                        (if held
@@ -112,7 +140,7 @@ find the contact within the estimator's window."
                                   (- (* (%axis-component u direction) belief:*shape-margin*)))))
                            (+ (%axis-component (origin pose) direction)
                               (* (%axis-component u direction)
-                                 (/ (second *fingertip-shape*) 2)))))
+                                 (%fingertip-extent direction)))))
                      (estimated (%axis-component
                                  (belief:pseudo-raycast-contact-point moving target u :pose pose)
                                  direction)))
@@ -140,7 +168,7 @@ DYAW about its own vertical axis; objects attached to it follow."
 
 (defun touch (target direction &key trajectory (touches 2) (method :exact)
                                     (threshold *touch-threshold*) (robot *robot*)
-                                    (lateral 0d0) (random-state *random-state*))
+                                    (lateral 0d0) height (random-state *random-state*))
   "Touch TARGET along DIRECTION (:+X :-X :+Y :-Y) TOUCHES times (thesis: 2)
 and correct its believed pose after each contact with
 UPDATE-OBJECT-POSITION (METHOD :EXACT or :PSEUDO-RAYCAST).  Closes the
@@ -149,7 +177,8 @@ pose, zeroes the sensor, pushes along the trajectory against a contact
 fluent (summed force above THRESHOLD), retracts, and repeats on a re-spaced
 trajectory.  Returns the list of shifts applied (metres, first first).
 Signals OBJECT-MISSED when a trajectory ends without contact."
-  (let* ((traj (or trajectory (touch-trajectory target direction :lateral lateral)))
+  (let* ((traj (or trajectory (touch-trajectory target direction :lateral lateral
+                                                                  :height height)))
          (start (first traj))
          (shifts '()))
     (close-gripper)
@@ -168,14 +197,14 @@ Signals OBJECT-MISSED when a trajectory ends without contact."
                (return-from touching))
              ;; the belief moved: aim the next touch at the new surface
              (setf traj (respace-trajectory
-                         (touch-trajectory target direction :lateral lateral
+                         (touch-trajectory target direction :lateral lateral :height height
                                                             :count (length traj))
                          :random-state random-state :min-factor 0.7d0 :max-factor 1.3d0)
                    start (first traj))
              (retry)))
-        (fl-gate (robot-wrench-fluent robot))
-        (reach start)
-        (zero-wrench-sensor robot)
+        (gate-sensor :robot robot)
+        (reach-over start target :robot robot)
+        (tare-sensor :robot robot)
         (move-until-contact (rest traj) (contact-fluent threshold :robot robot :measure :aggregate)
                             :robot robot
                             :on-end (lambda ()
@@ -206,18 +235,18 @@ correction along the axis relative to the pose before (metres)."
         (- mean a0)))))
 
 (defun touch-yaw (target direction &key (spread 0.02d0) (method :exact) (robot *robot*)
-                                        (apply t))
+                                        height (apply t))
   "Estimate TARGET's yaw error from two single touches along DIRECTION on the
 same face, SPREAD metres either side of its centre: a face turned by θ
 meets the gripper earlier on one side, by θ × lateral distance.  Turns the
 belief object by the estimate about its vertical axis when APPLY (the
 translation from the two touches is kept).  Returns θ (radians)."
   (let* ((p0 (belief:object-pose target))
-         (s1 (progn (touch target direction :touches 1 :lateral (- spread)
+         (s1 (progn (touch target direction :touches 1 :lateral (- spread) :height height
                                             :method method :robot robot)
                     (%axis-component (v- (origin (belief:object-pose target)) (origin p0))
                                      direction)))
-         (s2 (progn (touch target direction :touches 1 :lateral spread
+         (s2 (progn (touch target direction :touches 1 :lateral spread :height height
                                             :method method :robot robot)
                     (%axis-component (v- (origin (belief:object-pose target)) (origin p0))
                                      direction)))
