@@ -121,7 +121,10 @@
                (:file "world")
                (:file "gripper")
                (:file "motion")
-               (:file "scene")))
+               (:file "scene")
+               (:file "grasp")
+               (:file "robot")
+               (:file "process-module")))
 
 (defsystem "assembly/plans"
   :description "Touch, push-adjust, classifiers, trajectories and the airplane."

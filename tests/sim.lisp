@@ -333,3 +333,274 @@ static box; return (values frames sim-time-at-end steady-fz)."
     (is (not (equal '(0d0 0d0 0d0) (scene-errors-localisation e1))))
     (let ((p (believed-pose e0 :a (getf (first specs) :pose))))
       (is (approx= 0.51d0 (assembly.transforms:x (assembly.transforms:origin p)) 1d-9)))))
+
+;;; The platform robot (SIM-ROBOT): the motion vocabulary through PERFORM,
+;;; the wrench fluent, the belief kept in step, preemption.
+
+(defun pose-at (x y z) (tool-at x y z))
+(defun origin-of (pose) (assembly.transforms:origin pose))
+(defun zc (pose) (assembly.transforms:z (origin-of pose)))
+(defun motion (type &rest props)
+  (assembly.designators:make-designator :motion (cons (list :type type)
+                                                      (loop for (k v) on props by #'cddr
+                                                            collect (list k v)))))
+(defun perform-motion (type &rest props)
+  (assembly.designators:perform (apply #'motion type props)))
+
+(defun robot-scene ()
+  (list (box-spec :table 0.5d0 0d0 -0.04d0 0.2d0)            ; top at z = 0.06
+        (box-spec :part 0.45d0 0.05d0 0.08d0 0.04d0)          ; rests on the table
+        (box-spec :socket 0.55d0 -0.05d0 0.08d0 0.04d0)))
+
+(test robot.motion-vocabulary-and-belief
+  (with-sim-robot (r :scene (robot-scene) :errors '(:localisation-error (0.01 0 0))
+                     :gripper-pose (pose-at 0.45d0 0.05d0 0.25d0))
+    (let ((belief assembly.belief:*belief*))
+      (is (eq r assembly.platform:*robot*))
+      (is (eq belief (sim-robot-belief r)))
+      ;; the belief was built from the scene with the localisation error
+      (is (approx= 0.46d0 (assembly.transforms:x (origin-of (assembly.belief:object-pose :part)))
+                   1d-9))
+      ;; reaching lands where commanded (measured = encoders)
+      (let ((p (perform-motion :reaching :poses (list (pose-at 0.45d0 0.05d0 0.08d0)))))
+        (is (assembly.transforms:pose= p (pose-at 0.45d0 0.05d0 0.08d0) 1d-6))
+        (is (assembly.transforms:pose= p (assembly.platform:measured-gripper-pose r) 1d-12))
+        (is (assembly.transforms:pose= (assembly.platform:commanded-gripper-pose r)
+                                       (pose-at 0.45d0 0.05d0 0.08d0) 1d-12)))
+      (is (zerop (perform-motion :closing-gripper)))
+      ;; grasping attaches in truth and in the belief
+      (is (eq :part (perform-motion :grasping :object :part)))
+      (is (eq :part (assembly.platform:held-object r)))
+      (is (eq :gripper (assembly.belief:object-holder :part)))
+      (is (eq :rigid (assembly.belief:object-attachment-kind :part)))
+      (let ((believed (origin-of (assembly.belief:object-pose :part))))
+        (perform-motion :retracting :poses (list (pose-at 0.45d0 0.05d0 0.2d0)
+                                                 (pose-at 0.55d0 -0.05d0 0.2d0)))
+        ;; both the truth and the belief carried the part along
+        (let ((moved (origin-of (assembly.belief:object-pose :part)))
+              (truth (origin-of (true-object-pose (sim-robot-sim r) :part))))
+          (is (approx= (+ (assembly.transforms:x believed) 0.1d0) (assembly.transforms:x moved) 1d-6))
+          (is (approx= 0.2d0 (assembly.transforms:z truth) 0.003d0))
+          (is (approx= 0.55d0 (assembly.transforms:x truth) 0.003d0))))
+      ;; releasing onto a target: detached from the gripper, loose on the target
+      (is (eq :part (perform-motion :releasing :object :part :target :socket)))
+      (is (null (assembly.platform:held-object r)))
+      (is (eq :socket (assembly.belief:object-holder :part)))
+      (is (eq :loose (assembly.belief:object-attachment-kind :part)))
+      ;; detecting: the true pose with perception noise, written into the belief
+      (let ((seen (perform-motion :detecting :object :socket))
+            (truth (true-object-pose (sim-robot-sim r) :socket)))
+        (is (< (assembly.transforms:v-dist (origin-of seen) (origin-of truth)) 0.006d0))
+        (is (assembly.transforms:pose= seen (assembly.belief:object-pose :socket) 1d-12)))
+      ;; going: the base moves and the arm with it
+      (let ((before (assembly.platform:measured-gripper-pose r))
+            (base (assembly.transforms:make-pose (assembly.transforms:make-3d-vector 0.02d0 0 0)
+                                                 (assembly.transforms:make-identity-rotation))))
+        (perform-motion :going :pose base)
+        (is (approx= (+ 0.02d0 (assembly.transforms:x (origin-of before)))
+                     (assembly.transforms:x (origin-of (assembly.platform:measured-gripper-pose r)))
+                     1d-6)))
+      (is (approx= 0.08d0 (perform-motion :opening-gripper)))
+      (signals assembly.designators:motion-failure
+        (assembly.designators:pm-execute r (motion :dancing)))
+      (signals assembly.designators:unreachable-goal
+        (perform-motion :reaching :poses (list (pose-at 3d0 0d0 0.2d0)))))))
+
+;;; Physics sanity with a held part (thesis §3.2.1, Fig. 3.3): a 4 cm cube
+;;; held in the gripper is pressed onto an equal static cube with an offset.
+
+(defun press-held (sensor dx dy &key (pen 0.003d0))
+  "Hold a 4 cm cube, tare at the push pose 5 mm above contact, press it
+PEN metres (from the first touch) onto an equal cube under it offset by
+(DX DY); return the mean of the last 20 frames (a 6-vector) and the
+wrist's linear stiffness."
+  (with-sim (s :sensor sensor :seed 1
+               :scene (list (box-spec :target 0.5d0 0d0 0.02d0 0.04d0)     ; top at 0.04
+                            (box-spec :part 0.7d0 0d0 0.02d0 0.04d0))
+               :gripper-pose (tool-at 0.7d0 0d0 0.02d0))
+    (sim-grasp s :part)
+    ;; the part's centre sits at the measured tool origin: it touches the
+    ;; target when the tool is 0.02 m above the target's top
+    (sim-move-gripper s (list (tool-at 0.7d0 0d0 0.2d0)
+                              (tool-at (+ 0.5d0 dx) dy (+ 0.06d0 0.005d0))))
+    (sim-zero-sensor s :frames 10 :settle 0.3d0)
+    (let ((get (sim-record-trace s)))
+      (sim-move-gripper s (list (tool-at (+ 0.5d0 dx) dy (- 0.06d0 pen))) :motion :pushing
+                                                                         :watch-sensor t)
+      (sim-idle s 0.5d0)
+      (let ((tail (last (funcall get) 20))
+            (mean (make-wrench-vector)))
+        (dolist (f tail) (dotimes (i 6) (incf (aref mean i) (/ (aref (cdr f) i) (length tail)))))
+        (values mean (wrist-config-linear-stiffness (sim-wrist-config s)))))))
+
+(test sim.fig-3.3-dominant-torque-signs
+  ;; +X offset → strongest torque +Ty; −X → −Ty; +Y → −Tx; −Y → +Tx
+  (dolist (sensor '(:ideal :realistic))
+    (loop for (dx dy axis sign) in '((0.01 0 4 1) (-0.01 0 4 -1) (0 0.01 3 -1) (0 -0.01 3 1))
+          do (let* ((w (press-held sensor dx dy))
+                    (tx (aref w 3)) (ty (aref w 4))
+                    (dominant (if (> (abs ty) (abs tx)) 4 3))
+                    (value (aref w axis))
+                    (other (aref w (if (= axis 3) 4 3))))
+               (is (= axis dominant) "~A offset (~A ~A): Tx ~,4F Ty ~,4F, expected T~:[x~;y~] dominant"
+                   sensor dx dy tx ty (= axis 4))
+               (is (= sign (round (signum value))) "~A offset (~A ~A): T~:[x~;y~] = ~,4F has the wrong sign"
+                   sensor dx dy (= axis 4) value)
+               (is (> (abs value) (* 3 (abs other))) "~A offset (~A ~A): ~,4F vs ~,4F not clearly dominant"
+                   sensor dx dy value other)))))
+
+(test sim.held-contact-force-is-stiffness-times-penetration
+  ;; tared at the push pose, the steady reading is the contact force, and
+  ;; it is the wrist stiffness times the penetration commanded past the
+  ;; first touch (within 10 %; the soft contacts are in series with it)
+  (dolist (sensor '(:ideal :realistic))
+    (dolist (pen '(0.002d0 0.004d0))
+      (multiple-value-bind (w k) (press-held sensor 0d0 0d0 :pen pen)
+        (is (approx= (* k pen) (aref w 2) (* 0.1d0 k pen))
+            "~A: Fz ~,3F N for ~,1F mm at ~,0F N/m, expected ~,3F" sensor (aref w 2)
+            (* 1000 pen) k (* k pen))))))
+
+(test sim.weight-offset-is-the-hand-on-the-table
+  ;; tared in free air, pressing the bare fingertips PEN past the table top
+  ;; reads k·PEN + m·g: the free hand hangs m·g/k low, so it touches that
+  ;; much earlier, and the table then also carries the hand's weight.
+  (with-sim (s :sensor :ideal :contact-stiffness nil
+               :scene (list (box-spec :table 0.5d0 0d0 -0.04d0 0.2d0))
+               :gripper-pose (tool-at 0.5d0 0d0 0.2d0))
+    (let ((k (wrist-config-linear-stiffness (sim-wrist-config s)))
+          (weight (* 9.81d0 (sim-hand-mass s))))
+      (sim-move-gripper s (list (tool-at 0.5d0 0d0 0.058d0)))
+      (sim-idle s 0.3d0)
+      (let ((fz (- (aref (assembly.sim::sim-last-raw s) 2) (aref (assembly.sim::sim-zero s) 2))))
+        (is (approx= (+ (* k 0.002d0) weight) fz (* 0.01d0 fz))
+            "Fz ~,3F, k·pen ~,3F, m·g ~,3F" fz (* k 0.002d0) weight)))))
+
+;;; Preemption: a push inside PURSUE against a contact fluent stops on contact.
+
+(defun pursue-push (sensor &key guard)
+  "On a fresh robot, PURSUE a contact watcher (aggregate force > 3 N on
+*WRENCH-STATE-FLUENT*) against a push 6 cm into a table (top at z 0.06);
+with GUARD the push also carries the watcher's fluent as its guard.
+Returns the pursue's value, the measured stop pose, that pose after 0.2 s
+of idling, the force then, the simulated seconds the push took and the
+measured tool height at which the (sagging) hand first touches."
+  (with-sim-robot (r :sensor sensor :belief nil
+                     :scene (list (box-spec :table 0.5d0 0d0 -0.04d0 0.2d0))
+                     :gripper-pose (tool-at 0.5d0 0d0 0.1d0))
+    (assembly.platform:zero-wrench-sensor r)
+    (let* ((sim (sim-robot-sim r))
+           (touch (+ 0.06d0 (- (zc (measured-tool-pose sim)) (zc (actual-hand-tool-pose sim)))))
+           (fluent assembly.platform:*wrench-state-fluent*)
+           (contact (assembly.fluents:fl>
+                     (assembly.fluents:fl-funcall #'assembly.platform:aggregate-force fluent)
+                     3d0))
+           (t0 (assembly.platform:robot-time r))
+           (goal (list (tool-at 0.5d0 0d0 0d0)))
+           (result (assembly.language:pursue
+                     (assembly.fluents:wait-for contact)
+                     (if guard
+                         (perform-motion :pushing :poses goal :guard contact)
+                         (perform-motion :pushing :poses goal))))
+           (stopped (assembly.platform:measured-gripper-pose r))
+           (took (- (assembly.platform:robot-time r) t0)))
+      (assembly.platform:robot-sleep r 0.2d0)
+      (values result stopped (assembly.platform:measured-gripper-pose r)
+              (assembly.platform:aggregate-force (assembly.fluents:value fluent)) took touch))))
+
+(test robot.pursue-stops-push-on-contact
+  ;; unguarded: the watcher thread preempts the motion thread; how far the
+  ;; push overshoots depends on how soon the watcher is scheduled (wall
+  ;; time), while the simulation runs ~100x faster than real time
+  (dolist (sensor '(:ideal :realistic))
+    (with-timeout-and-leak-check (60)
+      (multiple-value-bind (result stopped later force took touch) (pursue-push sensor)
+        (declare (ignore force))
+        (is (eq t result) "~A: the contact branch won (got ~S)" sensor result)
+        (is (< 0.03d0 (zc stopped) touch)
+            "~A: stopped at z = ~,4F, past the first touch (~,4F) but long before the goal (0)"
+            sensor (zc stopped) touch)
+        (is (< 0.5d0 took 1.4d0) "~A: the push took ~,3F s of simulated time" sensor took)
+        (is (assembly.transforms:pose= stopped later 1d-12)
+            "~A: the gripper stays where it stopped" sensor)))))
+
+(test robot.guarded-push-stops-in-simulated-time
+  ;; with the guard the push stops in the physics step of the first frame
+  ;; over the threshold: the same place every run, whatever the scheduling
+  (dolist (sensor '(:ideal :realistic))
+    (with-timeout-and-leak-check (60)
+      (multiple-value-bind (result stopped later force took touch) (pursue-push sensor :guard t)
+        (declare (ignore took))
+        (multiple-value-bind (result2 stopped2) (pursue-push sensor :guard t)
+          (is (eq t result))
+          (is (eq t result2))
+          (is (assembly.transforms:pose= stopped stopped2 1d-12)
+              "~A: stops at ~,5F and ~,5F" sensor (zc stopped) (zc stopped2)))
+        ;; 3 N on the wrist spring is 0.15 mm (ideal) / 2 mm (realistic) past the touch
+        (is (< (- touch 0.004d0) (zc stopped) touch) "~A: stopped at z = ~,5F, touch at ~,5F"
+            sensor (zc stopped) touch)
+        (is (assembly.transforms:pose= stopped later 1d-12))
+        (is (< force 15d0) "~A: steady force after the stop ~,2F N" sensor force)))))
+
+(test robot.wrench-fluent-gets-every-frame
+  (let ((fluent (assembly.fluents:make-fluent :name :test-wrench)))
+    (with-sim-robot (r :sensor :realistic :belief nil :wrench-fluent fluent
+                       :sensor-options '(:nan-times (0.9d0))
+                       :gripper-pose (tool-at 0.5d0 0d0 0.3d0))
+      (is (eq fluent (assembly.platform:robot-wrench-fluent r)))
+      (let ((pulses (assembly.fluents:fluent-pulse-count fluent))
+            (t0 (assembly.platform:robot-time r))
+            (rejected 0))
+        (handler-bind ((invalid-wrench-frame (lambda (c) (declare (ignore c)) (incf rejected))))
+          (assembly.platform:robot-sleep r 1d0))
+        (is (approx= (+ t0 1d0) (assembly.platform:robot-time r) 1d-9) "simulated time advanced")
+        (is (= 1 rejected) "the NaN frame was rejected with a typed condition")
+        ;; 125 frames in a second, one of them NaN and not published
+        (is (= 124 (- (assembly.fluents:fluent-pulse-count fluent) pulses)))
+        (let ((w (assembly.fluents:value fluent)))
+          (is (typep w 'assembly.platform:wrench))
+          (is (approx= (assembly.platform:robot-time r) (assembly.platform:wrench-stamp w) 0.0081d0))
+          (is (< (assembly.platform:force-magnitude w) 0.5d0) "tared free hand"))))))
+
+;;; Grasp slip (the :realistic preset)
+
+(defun press-held-far (sensor pen)
+  "Press a held 4 cm cube PEN past the first touch onto a table; return the
+steady Fz, the slip reported and the part's true z in the tool frame before
+and after."
+  (with-sim (s :sensor sensor :seed 2
+               :scene (list (box-spec :table 0.5d0 0d0 -0.06d0 0.2d0) ; top at 0.04
+                            (box-spec :part 0.7d0 0d0 0.02d0 0.04d0))
+               :gripper-pose (tool-at 0.7d0 0d0 0.02d0))
+    (flet ((part-in-tool ()
+             (assembly.transforms:z
+              (assembly.transforms:transform-point
+               (assembly.transforms:transform-inv (actual-hand-tool-pose s))
+               (origin-of (true-object-pose s :part))))))
+      (sim-grasp s :part)
+      (sim-move-gripper s (list (tool-at 0.7d0 0d0 0.2d0) (tool-at 0.5d0 0d0 0.065d0)))
+      (sim-zero-sensor s :frames 10 :settle 0.3d0)
+      (let ((before (part-in-tool))
+            (get (sim-record-trace s)))
+        (sim-move-gripper s (list (tool-at 0.5d0 0d0 (- 0.06d0 pen))) :motion :pushing)
+        (sim-idle s 0.5d0)
+        (let ((tail (last (funcall get) 20)))
+          (values (/ (reduce #'+ (mapcar (lambda (f) (aref (cdr f) 2)) tail)) (length tail))
+                  (sim-grasp-slipped s) before (part-in-tool)))))))
+
+(test sim.realistic-grasp-slips-beyond-breakaway
+  (multiple-value-bind (fz slipped before after) (press-held-far :realistic 0.02d0)
+    ;; 1500 N/m × 2 cm would be 30 N: the part slides about 1 cm into the
+    ;; hand instead, until the load is down to the breakaway force
+    (is (approx= 15d0 fz 2d0) "steady Fz ~,2F N, the breakaway force is 15 N" fz)
+    (is (> slipped 0.007d0) "slipped ~,4F m" slipped)
+    (is (approx= 0.01d0 (- before after) 0.003d0) "the part moved ~,4F m into the hand"
+        (- before after)))
+  (multiple-value-bind (fz slipped before after) (press-held-far :realistic 0.005d0)
+    ;; below the breakaway force it holds
+    (is (< fz 12d0))
+    (is (< slipped 1d-3) "slipped ~,5F under ~,2F N" slipped fz)
+    (is (approx= before after 1d-3)))
+  (multiple-value-bind (fz slipped before after) (press-held-far :ideal 0.005d0)
+    (is (> fz 60d0) "the ideal grasp is rigid: ~,2F N" fz)
+    (is (zerop slipped))
+    (is (approx= before after 1d-3))))

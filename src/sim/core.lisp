@@ -19,12 +19,17 @@ call from any thread."
   (sensor-config nil)
   (wrist-config nil)
   (friction 0.5d0 :type double-float)
-  (grasp-slip-force nil)
+  (grasp-slip-force nil)                  ; N, or NIL: a rigid grasp
+  (grasp-slip-torque nil)                 ; N·m about the closing axis, or NIL
+  (contact-stiffness nil)                 ; N/m per contact point, or NIL: rigid contacts
+  (contact-damping 0d0 :type double-float)
   (errors nil)
   (hand-mass 0.8d0 :type double-float)
   (flange 0.1d0 :type double-float)       ; wrist (sensor) origin behind the tool frame
   (max-speed 0.05d0 :type double-float)   ; m/s of the tool origin
   (max-angular-speed 0.5d0 :type double-float)
+  (max-acceleration 0.5d0 :type double-float)        ; m/s² of the tool origin
+  (max-angular-acceleration 5d0 :type double-float)  ; rad/s²
   (base-pose nil)
   (reach 1.3d0 :type double-float)
   ;; the hand
@@ -32,6 +37,12 @@ call from any thread."
   (opening 0.08d0 :type double-float)
   (held nil)                              ; truth-object held, or NIL
   (held-relative nil)                     ; its pose in the wrist frame (true)
+  (grasp-body nil)                        ; the held object's own body (slipping grasp)
+  (grasp-joint nil)                       ; its joint to the hand
+  (grasp-state (make-array 6 :element-type 'double-float :initial-element 0d0)
+   :type (simple-array double-float (6))) ; slip set points per joint axis
+  (grasp-slipped 0d0 :type double-float)  ; total slip since the grasp (m + rad)
+  (grasp-feedback (make-feedback-buffer) :type feedback-buffer)
   (commanded-pose nil)
   (hand-inertia nil)
   ;; the sensor
@@ -41,6 +52,7 @@ call from any thread."
   (sensor-timeout 1.5d0 :type double-float) ; in sensor periods
   (zero (make-wrench-vector))             ; software zero offset
   (last-raw nil)                          ; last valid raw frame vector
+  (published 0 :type fixnum)              ; valid frames handed to the sink so far
   (trace nil)                             ; when a list head cons, frames pushed into its CDR
   (steps 0 :type fixnum)
   ;; per-step scratch buffers (stepping thread only)

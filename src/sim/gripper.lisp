@@ -39,7 +39,7 @@
            (list (%at (- (+ half 0.006d0)) 0d0 (- d 0.02d0)) finger)
            (list (%at (+ half 0.006d0) 0d0 (- d 0.02d0)) finger))
      (let ((held (sim-held sim)))
-       (when held
+       (when (and held (not (sim-grasp-body sim)))
          (list (list (sim-held-relative sim) (%normal-shape (truth-object-shape held)))))))))
 
 (defun %spring-axes (sim constraint shape mass)
@@ -68,9 +68,11 @@
                                                       (* 2 zeta (sqrt (* k i))))))))))))
 
 (defun %destroy-hand (sim)
-  (when (sim-constraint sim) (phys-destroy-constraint (sim-constraint sim)))
+  "Destroy the hand body with its joints (the wrist joint and, for a slipping
+grasp, the grasp joint, which BUILD-HAND ties again)."
   (when (sim-hand-body sim) (phys-destroy-body (sim-hand-body sim)))
-  (setf (sim-constraint sim) nil (sim-hand-body sim) nil (sim-hand-shape sim) nil))
+  (setf (sim-constraint sim) nil (sim-hand-body sim) nil (sim-hand-shape sim) nil
+        (sim-grasp-joint sim) nil))
 
 (defun build-hand (sim &key (pose (phys-pose (sim-wrist-body sim))) velocity)
   "(Re)build the dynamic hand at the wrist pose POSE with its current
@@ -82,13 +84,18 @@ the wrist.  The old hand body and joint are destroyed.  VELOCITY, a list
     (let* ((world (sim-physics-world sim))
            (shape (phys-shape world `(:compound ,@(%hand-children sim))))
            (mass (+ (sim-hand-mass sim)
-                    (let ((h (sim-held sim))) (if h (max 0.05d0 (truth-object-mass h)) 0d0))))
+                    (let ((h (sim-held sim)))
+                      (if (and h (not (sim-grasp-body sim)))
+                          (max 0.05d0 (truth-object-mass h))
+                          0d0))))
            (body (phys-body world shape :dynamic pose :mass mass :friction (sim-friction sim)))
            (joint (phys-spring6 world (sim-wrist-body sim) body
                                 (tf:make-identity-pose) (tf:make-identity-pose))))
       (when velocity (phys-set-velocity body (first velocity) (second velocity)))
+      (phys-set-contact-stiffness body (sim-contact-stiffness sim) (sim-contact-damping sim))
       (setf (sim-hand-shape sim) shape (sim-hand-body sim) body (sim-constraint sim) joint)
       (%spring-axes sim joint shape mass)
+      (when (sim-grasp-body sim) (%make-grasp-joint sim))
       body)))
 
 (defun make-gripper (sim tool-pose)

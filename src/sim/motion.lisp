@@ -13,6 +13,7 @@
   (cond ((wrench-vector-finite-p vector)
          (setf (sim-last-raw sim) vector
                (sim-last-frame-time sim) stamp)
+         (incf (sim-published sim))
          (let ((out (make-wrench-vector)))
            (dotimes (i 6) (setf (aref out i) (- (aref vector i) (aref (sim-zero sim) i))))
            (let ((trace (sim-trace sim)))
@@ -27,6 +28,7 @@
     (let ((dt (sim-physics-dt sim)))
       (when wrist-pose (phys-set-pose (sim-wrist-body sim) wrist-pose))
       (phys-step (sim-physics-world sim) dt)
+      (when (sim-grasp-joint sim) (%grasp-slip sim))
       (incf (sim-steps sim))
       (let ((now (clock-advance (sim-clock sim) dt)))
         (sensor-feed (sim-sensor sim) now (true-wrench sim (sim-wrench-buffer sim)))))))
@@ -64,25 +66,59 @@ when the clock has a real-time factor."
       (error 'unreachable-gripper-goal :motion motion :goal goal :reason "height out of range"))
     goal))
 
-(defun %segment-steps (sim from to)
+(defun %segment-time (sim from to)
+  "Seconds the segment FROM → TO takes at the robot's full speeds."
   (multiple-value-bind (metres radians) (tf:pose-distance from to)
-    (max 1 (ceiling (max (/ metres (sim-max-speed sim))
-                         (/ radians (sim-max-angular-speed sim)))
-                    (sim-physics-dt sim)))))
+    (max (/ metres (sim-max-speed sim)) (/ radians (sim-max-angular-speed sim)))))
+
+(defun %ramp-time (sim)
+  "Seconds to reach full speed from rest at the robot's acceleration limits."
+  (max 1d-9 (/ (sim-max-speed sim) (sim-max-acceleration sim))
+       (/ (sim-max-angular-speed sim) (sim-max-angular-acceleration sim))))
+
+(defun %profile (total ramp)
+  "A trapezoidal time scaling of a path that takes TOTAL seconds at full
+speed, accelerating and decelerating over RAMP seconds (a triangle when the
+path is too short to reach full speed).  Returns (values duration
+progress-function), the function mapping time to path time in [0, TOTAL]."
+  (if (>= total ramp)
+      (let ((duration (+ total ramp)))
+        (values duration
+                (lambda (time)
+                  (cond ((<= time ramp) (/ (* time time) (* 2 ramp)))
+                        ((<= time (- duration ramp)) (+ (* 0.5d0 ramp) (- time ramp)))
+                        (t (let ((left (- duration time)))
+                             (- total (/ (* left left) (* 2 ramp)))))))))
+      (let ((duration (* 2 (sqrt (* total ramp)))))
+        (values duration
+                (lambda (time)
+                  (if (<= time (* 0.5d0 duration))
+                      (/ (* time time) (* 2 ramp))
+                      (let ((left (- duration time)))
+                        (- total (/ (* left left) (* 2 ramp))))))))))
 
 (defun %interpolate (from to s)
   (tf:make-pose (tf:v+ (tf:origin from) (tf:v* (tf:v- (tf:origin to) (tf:origin from)) s))
                 (tf:slerp (tf:orientation from) (tf:orientation to) s)))
 
-(defun sim-move-gripper (sim poses &key (motion :reaching) watch-sensor)
+(defun %guard-true-p (guard)
+  (if (functionp guard) (funcall guard) (fl:value guard)))
+
+(defun sim-move-gripper (sim poses &key (motion :reaching) watch-sensor guard)
   "Move the tool frame of SIM through the list POSES (tool-frame poses in
-:map), each segment a straight line at the robot's maximum speeds, in
-simulated time.  Every pose is checked first (UNREACHABLE-GRIPPER-GOAL, the
-robot does not move).  Collisions are physical: the compliant hand deflects
+:map), in simulated time: straight segments at the robot's maximum speeds,
+accelerating from rest at the start and braking to rest at the last pose
+within the acceleration limits (via poses are passed at speed).  Every
+pose is checked first (UNREACHABLE-GRIPPER-GOAL, the robot does not move).  Collisions are physical: the compliant hand deflects
 and the sensor feels it.  With WATCH-SENSOR (contact motions) the motion
 stops and signals WRENCH-SENSOR-SILENT when no valid frame came for two
-sensor periods.  Blocks the caller; evaporating it stops the gripper where
-it is.  Returns the measured tool pose at the end."
+sensor periods.  GUARD, NIL or a fluent (or a function of no arguments),
+makes a guarded motion: it is checked after every physics step that
+published a frame, and the motion stops in the step in which it is true —
+in simulated time, like a robot controller's force-threshold stop, however
+late the watching thread is scheduled.  Blocks the caller; evaporating it
+stops the gripper where it is.  Returns the measured tool pose at the end
+and, as second value, :GUARD when the guard stopped it (else NIL)."
   (unless (listp poses)
     (error 'unreachable-gripper-goal :motion motion :goal poses :reason "not a list of poses"))
   (dolist (p poses) (check-goal sim p motion))
@@ -90,24 +126,71 @@ it is.  Returns the measured tool pose at the end."
     (clock-restart-pacing (sim-clock sim))
     (let ((clock (sim-clock sim))
           (ticks-per-control (max 1 (round (sim-control-dt sim) (sim-physics-dt sim))))
-          (steps 0))
+          (steps 0)
+          (guarded nil)
+          (seen (sim-published sim)))
       (unwind-protect
-           (let ((from (wrist->tool sim (phys-pose (sim-wrist-body sim)))))
-             (dolist (to poses)
-               (setf (sim-commanded-pose sim) to)
-               (let ((n (%segment-steps sim from to)))
-                 (loop for i from 1 to n
-                       do (%physics-step sim (tool->wrist sim (%interpolate from to (/ i n))))
-                          (incf steps)
-                          (when (and watch-sensor (%sensor-silent-p sim))
-                            (error 'wrench-sensor-silent
-                                   :motion motion :last-frame (sim-last-frame-time sim)
-                                   :at (sim-time sim)))
-                          (when (zerop (mod steps ticks-per-control))
-                            (clock-pace clock))))
-               (setf from to)))
+           (let* ((start (wrist->tool sim (phys-pose (sim-wrist-body sim))))
+                  (points (coerce (cons start poses) 'vector))
+                  (times (let ((acc 0d0))
+                           (coerce (cons 0d0 (loop for (a b) on (cons start poses) while b
+                                                   collect (incf acc (%segment-time sim a b))))
+                                   'vector)))
+                  (total (aref times (1- (length times))))
+                  (dt (sim-physics-dt sim))
+                  (k 0))
+             (when (and guard (%guard-true-p guard))
+               (setf guarded :guard))
+             (multiple-value-bind (duration progress) (%profile total (%ramp-time sim))
+               (loop with n = (max 1 (ceiling duration dt))
+                     for i from 1 to n
+                     until guarded
+                     do (let ((p (if (= i n) total (min total (funcall progress (* i dt))))))
+                          ;; the segment holding path time P (path time only grows)
+                          (loop while (and (< (+ k 2) (length points)) (> p (aref times (1+ k))))
+                                do (incf k))
+                          (when (< (1+ k) (length points))
+                            (setf (sim-commanded-pose sim) (aref points (1+ k))))
+                          (let* ((span (- (aref times (1+ k)) (aref times k)))
+                                 (u (if (plusp span) (min 1d0 (/ (- p (aref times k)) span)) 1d0))
+                                 (goal (if (< (1+ k) (length points))
+                                           (%interpolate (aref points k) (aref points (1+ k)) u)
+                                           (aref points k))))
+                            (%physics-step sim (tool->wrist sim goal))))
+                        (incf steps)
+                        (when (and watch-sensor (%sensor-silent-p sim))
+                          (error 'wrench-sensor-silent
+                                 :motion motion :last-frame (sim-last-frame-time sim)
+                                 :at (sim-time sim)))
+                        (when (and guard (/= seen (sim-published sim)))
+                          (setf seen (sim-published sim))
+                          (when (%guard-true-p guard)
+                            (setf guarded :guard)))
+                        (when (zerop (mod steps ticks-per-control))
+                          (clock-pace clock)))))
         ;; normal end, failure or evaporation: hold the wrist where it is, so
         ;; the next step gives it zero velocity
         (sb-sys:without-interrupts
-          (phys-set-pose (sim-wrist-body sim) (phys-pose (sim-wrist-body sim))))))
-    (measured-tool-pose sim)))
+          (phys-set-pose (sim-wrist-body sim) (phys-pose (sim-wrist-body sim)))))
+      (values (measured-tool-pose sim) guarded))))
+
+(defun sim-move-base (sim pose)
+  "Drive SIM's base to POSE (in :map) in simulated time; the arm keeps its
+pose relative to the base, so the gripper travels along (physically: it can
+hit things on the way).  The reach is then measured from the new base.
+Signals UNREACHABLE-GRIPPER-GOAL (nothing moves) for a non-pose.  Returns
+the new base pose."
+  (unless (typep pose 'tf:pose)
+    (error 'unreachable-gripper-goal :motion :going :goal pose :reason "not a pose"))
+  (bt:with-recursive-lock-held ((sim-lock sim))
+    (let* ((old (sim-base-pose sim))
+           (tool (measured-tool-pose sim))
+           (new-tool (tf:transform-pose (tf:transform* (tf:pose->transform pose)
+                                                       (tf:transform-inv (tf:pose->transform old)))
+                                        tool)))
+      (setf (sim-base-pose sim) pose)
+      (handler-bind ((unreachable-gripper-goal
+                       (lambda (c) (declare (ignore c)) (setf (sim-base-pose sim) old))))
+        (check-goal sim new-tool :going))
+      (sim-move-gripper sim (list new-tool) :motion :going)
+      pose)))

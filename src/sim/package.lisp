@@ -4,7 +4,9 @@
 
 (defpackage #:assembly.sim
   (:use #:cl #:assembly.core)
-  (:local-nicknames (#:tf #:assembly.transforms) (#:bullet #:assembly.bullet))
+  (:local-nicknames (#:tf #:assembly.transforms) (#:bullet #:assembly.bullet)
+                    (#:fl #:assembly.fluents) (#:platform #:assembly.platform)
+                    (#:desig #:assembly.designators) (#:belief #:assembly.belief))
   (:export
    ;; random numbers
    #:rng #:make-rng #:rng-next-u64 #:rng-uniform #:rng-uniform-range
@@ -43,7 +45,12 @@
    #:actual-hand-tool-pose
    #:sim-idle #:sim-move-gripper #:check-goal
    #:sim-zero-sensor #:sim-record-trace #:sim-set-opening #:sim-grasp #:sim-release
-   #:sim-detect
+   #:sim-detect #:sim-move-base #:held-true-pose #:sim-grasp-slipped #:sim-hand-mass
+   #:sim-contact-stiffness #:sim-grasp-slip-force #:sim-grasp-slip-torque
+   ;; the platform robot
+   #:sim-robot #:make-sim-robot #:destroy-sim-robot #:with-sim-robot #:call-with-sim-robot
+   #:sim-robot-sim #:sim-robot-belief #:sim-robot-wrench-fluent #:sim-robot-gripper-object
+   #:fill-belief
    ;; presets
    #:sensor-preset #:wrist-preset #:+sensor-presets+ #:preset-value
    #:wrist-config #:make-wrist-config #:wrist-config-mode #:wrist-config-linear-stiffness

@@ -105,7 +105,7 @@ so a flat partial face contact spreads its load over the touching area (as
 Gazebo/ODE's soft contacts do, thesis §3.2.1).  STIFFNESS NIL keeps Bullet's
 rigid contacts."
   (when stiffness
-    (uiop:symbol-call '#:assembly.bullet '#:set-body-contact-stiffness body stiffness damping)))
+    (bullet:set-body-contact-stiffness body stiffness damping)))
 
 ;;; The wrist joint
 

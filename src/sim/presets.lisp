@@ -39,13 +39,15 @@ fraction of critical damping for the hand's mass and inertia."
     (:sensor (:rate-hz 500)
      :wrist (:mode :translational :linear-stiffness 20000 :angular-stiffness 1000
              :damping-ratio 0.9)
-     :friction 0.5 :grasp-slip-force nil)
+     :friction 0.5 :grasp-slip-force nil :grasp-slip-torque nil
+     :contact-stiffness 1d5 :contact-damping 300)
     :realistic
     (:sensor (:rate-hz 125 :lowpass-hz 5 :force-noise 0.05 :torque-noise 0.002
               :force-drift 0.01 :torque-drift 0.0005 :latency 0.01)
      :wrist (:mode :spring :linear-stiffness 1500 :angular-stiffness 200
              :damping-ratio 0.7)
-     :friction 0.5 :grasp-slip-force 15))
+     :friction 0.5 :grasp-slip-force 15 :grasp-slip-torque 0.3
+     :contact-stiffness 1d5 :contact-damping 300))
   "The named configurations, as data (keyword → plist of initargs):
 
  | preset     | rate   | low-pass | noise F / T         | bias drift            | latency | stutter          | wrist (k lin / k rot / ζ)        | friction | grasp slips above |

@@ -1,21 +1,33 @@
 ;;;; Making a simulation from a preset and a scene, and the gripper's
-;;;; discrete actions: zeroing, opening/closing, grasping, releasing,
-;;;; detecting.
+;;;; discrete actions: zeroing, opening/closing, detecting (grasping and
+;;;; releasing are in grasp.lisp).
 
 (in-package #:assembly.sim)
 
+(defun %real-or-nil (value name)
+  (and value
+       (let ((v (check-finite value name 'make-sim)))
+         (unless (plusp v)
+           (error 'invalid-argument :name name :value value :expected "NIL or a positive real"))
+         v)))
+
 (defun make-sim (&key (sensor :ideal) (seed 0) scene gripper-pose sensor-options
                    wrist-options wrist friction (grasp-slip-force nil slip-p)
-                   real-time-factor localisation-error object-offsets grasp-offset
+                   (grasp-slip-torque nil slip-torque-p)
+                   (contact-stiffness nil stiffness-p) (contact-damping nil damping-p)
+                   real-time-factor errors localisation-error object-offsets grasp-offset
                    (physics-rate 1000) (max-speed 0.05d0) base-pose (reach 1.3d0)
                    (settle 0.3d0) (zero t) sink)
   "A simulation (a SIM) of the robot in the true world of SCENE (a list of
 object specs, see world.lisp).  SENSOR names a preset (:IDEAL or
 :REALISTIC, see +SENSOR-PRESETS+); SENSOR-OPTIONS and WRIST-OPTIONS are
 plists of MAKE-SENSOR-CONFIG / MAKE-WRIST-CONFIG initargs overriding it (or
-give WRIST, a WRIST-CONFIG); FRICTION and GRASP-SLIP-FORCE likewise.  SEED
-seeds every random draw.  The error arguments are those of
-MAKE-SCENE-ERRORS.  GRIPPER-POSE is the initial tool pose (default 0.5 m in
+give WRIST, a WRIST-CONFIG); FRICTION, GRASP-SLIP-FORCE (N; NIL: a rigid
+grasp), GRASP-SLIP-TORQUE (N·m), CONTACT-STIFFNESS (N/m per contact point;
+NIL: Bullet's rigid contacts) and CONTACT-DAMPING (N·s/m) likewise.  SEED
+seeds every random draw.  ERRORS, a SCENE-ERRORS, gives the differences
+between truth and belief; otherwise they are drawn from the error arguments
+of MAKE-SCENE-ERRORS.  GRIPPER-POSE is the initial tool pose (default 0.5 m in
 front of the base, 0.4 m up, pointing down).  The hand settles for SETTLE
 simulated seconds and, with ZERO, the sensor is tared.  SINK receives every
 valid zero-compensated frame (STAMP VECTOR).  Free with DESTROY-SIM."
@@ -29,12 +41,24 @@ valid zero-compensated frame (STAMP VECTOR).  Free with DESTROY-SIM."
                :seed seed
                :sensor-config sensor-config :wrist-config wrist-config
                :friction (coerce (or friction (preset-value sensor :friction)) 'double-float)
-               :grasp-slip-force (if slip-p grasp-slip-force
-                                     (preset-value sensor :grasp-slip-force))
-               :errors (make-scene-errors scene :seed seed
+               :grasp-slip-force (%real-or-nil (if slip-p grasp-slip-force
+                                                   (preset-value sensor :grasp-slip-force))
+                                               'grasp-slip-force)
+               :grasp-slip-torque (%real-or-nil (if slip-torque-p grasp-slip-torque
+                                                    (preset-value sensor :grasp-slip-torque))
+                                                'grasp-slip-torque)
+               :contact-stiffness (%real-or-nil (if stiffness-p contact-stiffness
+                                                    (preset-value sensor :contact-stiffness))
+                                                'contact-stiffness)
+               :contact-damping (or (%real-or-nil (if damping-p contact-damping
+                                                      (preset-value sensor :contact-damping))
+                                                  'contact-damping)
+                                    0d0)
+               :errors (or errors
+                           (make-scene-errors scene :seed seed
                                                 :localisation-error localisation-error
                                                 :object-offsets object-offsets
-                                                :grasp-offset grasp-offset)
+                                                :grasp-offset grasp-offset))
                :max-speed (coerce max-speed 'double-float)
                :base-pose (or base-pose (tf:make-identity-pose))
                :reach (coerce reach 'double-float)
@@ -58,7 +82,8 @@ valid zero-compensated frame (STAMP VECTOR).  Free with DESTROY-SIM."
     (when (sim-physics-world sim)
       (phys-destroy-world (sim-physics-world sim))
       (setf (sim-physics-world sim) nil (sim-hand-body sim) nil (sim-constraint sim) nil
-            (sim-wrist-body sim) nil)
+            (sim-wrist-body sim) nil (sim-grasp-body sim) nil (sim-grasp-joint sim) nil
+            (sim-held sim) nil)
       (clrhash (sim-objects sim))))
   nil)
 
@@ -67,12 +92,36 @@ valid zero-compensated frame (STAMP VECTOR).  Free with DESTROY-SIM."
   `(let ((,var (make-sim ,@args)))
      (unwind-protect (progn ,@body) (destroy-sim ,var))))
 
-(defun sim-zero-sensor (sim)
-  "Tare SIM's sensor in software: the last valid raw frame becomes the
-offset subtracted from every later frame.  Returns :SOFTWARE."
+(defun sim-zero-sensor (sim &key (frames 1) (settle 0d0))
+  "Tare SIM's sensor in software (offset subtraction): with FRAMES 1 the last
+valid raw frame becomes the offset subtracted from every later frame; with
+more, the wrist is held still while FRAMES new frames arrive and their mean
+becomes the offset (less noise).  SETTLE seconds of simulated time are
+waited first, so a hand still swinging from the last motion has come to
+rest (otherwise its inertial load is tared as an offset).  Tare
+where the load should read zero: in free air, or at the push pose just
+before contact (the hand's weight is then not counted as contact force).
+Returns :SOFTWARE."
+  (check-type frames (integer 1 100000))
   (bt:with-recursive-lock-held ((sim-lock sim))
-    (when (sim-last-raw sim)
-      (setf (sim-zero sim) (copy-seq (sim-last-raw sim)))))
+    (when (plusp settle) (sim-idle sim settle))
+    (if (= frames 1)
+        (when (sim-last-raw sim)
+          (setf (sim-zero sim) (copy-seq (sim-last-raw sim))))
+        (let ((sum (make-wrench-vector)) (n 0)
+              (last (sim-last-raw sim))
+              (limit (* 4 frames (sensor-period (sim-sensor-config sim)))))
+          (loop with t0 = (sim-time sim)
+                while (and (< n frames) (< (- (sim-time sim) t0) limit))
+                do (%physics-step sim nil)
+                   (let ((raw (sim-last-raw sim)))
+                     (unless (eq raw last)
+                       (setf last raw)
+                       (incf n)
+                       (dotimes (i 6) (incf (aref sum i) (aref raw i))))))
+          (when (plusp n)
+            (dotimes (i 6) (setf (aref sum i) (/ (aref sum i) n)))
+            (setf (sim-zero sim) sum)))))
   :software)
 
 (defun sim-record-trace (sim)
@@ -93,56 +142,6 @@ stay on it.  Rebuilds the hand."
 (defun %rebuild-hand (sim)
   (multiple-value-bind (lin ang) (phys-velocity (sim-hand-body sim))
     (build-hand sim :pose (phys-pose (sim-hand-body sim)) :velocity (list lin ang))))
-
-(defun sim-grasp (sim name &key (tolerance 0.03d0))
-  "Grasp the object NAME: it must be (truly) within TOLERANCE metres of the
-tool origin.  The object leaves the world and becomes part of the hand, at
-its true pose shifted by the scene's grasp offset (tool frame).  Returns
-the true pose of the object relative to the tool frame.  Signals
-GRASP-FAILED (a plan failure) when it is out of reach of the fingertips."
-  (bt:with-recursive-lock-held ((sim-lock sim))
-    (let* ((object (%truth-object sim name))
-           (tool (actual-hand-tool-pose sim))
-           (pose (phys-pose (truth-object-body object)))
-           (d (tf:v-dist (tf:origin tool) (tf:origin pose))))
-      (when (sim-held sim)
-        (error 'grasp-failed :motion :grasping :object name :reason "already holding an object"))
-      (when (> d tolerance)
-        (error 'grasp-failed :motion :grasping :object name
-                             :reason (format nil "it is ~,1F mm from the fingertips" (* 1000 d))))
-      (let* ((offset (scene-errors-grasp-offset (sim-errors sim)))
-             (shifted (tf:transform-pose
-                       (tf:pose->transform tool)
-                       (tf:transform-pose (tf:make-transform (apply #'tf:make-3d-vector offset)
-                                                             (%ident))
-                                          (tf:transform-pose (tf:transform-inv
-                                                              (tf:pose->transform tool))
-                                                             pose))))
-             (hand (phys-pose (sim-hand-body sim))))
-        (phys-destroy-body (truth-object-body object))
-        (setf (truth-object-body object) nil
-              (sim-held sim) object
-              (sim-held-relative sim) (tf:transform-pose (tf:transform-inv (tf:pose->transform hand))
-                                                         shifted))
-        (%rebuild-hand sim)
-        (tf:transform-pose (tf:transform-inv (tf:pose->transform tool)) shifted)))))
-
-(defun sim-release (sim)
-  "Let go of the held object: it stays, static, at its current true pose.
-Returns its name (NIL when nothing was held)."
-  (bt:with-recursive-lock-held ((sim-lock sim))
-    (let ((object (sim-held sim)))
-      (when object
-        (let* ((hand (phys-pose (sim-hand-body sim)))
-               (pose (tf:transform-pose (tf:pose->transform hand) (sim-held-relative sim)))
-               (world (sim-physics-world sim)))
-          (setf (sim-held sim) nil (sim-held-relative sim) nil)
-          (%rebuild-hand sim)
-          (setf (truth-object-pose object) pose
-                (truth-object-body object)
-                (phys-body world (phys-shape world (%normal-shape (truth-object-shape object)))
-                           :static pose :friction (truth-object-friction object)))
-          (truth-object-name object))))))
 
 (defun sim-detect (sim name &key (noise-sd 0.001d0) (yaw-sd 0.002d0))
   "What perception reports for the object NAME: its true pose with seeded

@@ -43,6 +43,8 @@
          (object (%make-truth-object :name (getf spec :name) :type (getf spec :type)
                                      :shape (getf spec :shape) :spec spec :body body
                                      :pose (getf spec :pose) :mass mass :friction friction)))
+    (when (plusp mass)
+      (phys-set-contact-stiffness body (sim-contact-stiffness sim) (sim-contact-damping sim)))
     (setf (gethash (getf spec :name) (sim-objects sim)) object)
     object))
 
@@ -51,13 +53,13 @@
       (error 'unknown-sim-object :name name)))
 
 (defun true-object-pose (sim name)
-  "The true pose of the object NAME in SIM (what the world really is).
-Signals UNKNOWN-SIM-OBJECT."
+  "The true pose of the object NAME in SIM (what the world really is; for
+the held object, where it sits in the hand).  Signals UNKNOWN-SIM-OBJECT."
   (bt:with-recursive-lock-held ((sim-lock sim))
     (let ((o (%truth-object sim name)))
-      (if (truth-object-body o)
-          (phys-pose (truth-object-body o))
-          (truth-object-pose o)))))
+      (cond ((eq o (sim-held sim)) (held-true-pose sim))
+            ((truth-object-body o) (phys-pose (truth-object-body o)))
+            (t (truth-object-pose o))))))
 
 (defun true-object-names (sim)
   "The names of the objects of SIM's true world."
