@@ -1,53 +1,77 @@
-;;;; scripts/bench sim [--json FILE] [--sensor ideal|realistic] [--seconds S]
+;;;; scripts/bench sim [--json FILE] [--sensor ideal|realistic|both] [--seconds S]
 ;;;; Simulated seconds per wall second while pushing in contact, and the
-;;;; wrench rate actually delivered.
+;;;; wrench rate actually delivered, for the bare fingertips and for a held
+;;;; part (the :realistic preset then holds it on its slipping grasp joint).
+;;;; The headline sim_speed_factor is the slowest of the runs.
 
 (quiet-load "assembly/sim")
 
 (in-package #:assembly.sim)
 
-(let* ((options (assembly.core:parse-command-line
-                 (assembly.core:script-args)
-                 '((:json :string nil) (:sensor ("ideal" "realistic") :realistic)
-                   (:seconds :real 5d0))))
-       (down (tf:axis-angle->quaternion (tf:make-3d-vector 1 0 0) pi))
-       (results '()))
-  (dolist (preset (list (getf options :sensor)))
-    (with-sim (s :sensor preset :seed 1
-                 :scene (list (list :name :table :type :box :shape '(:box 0.2 0.2 0.2)
+(defun %bench-push (preset held seconds)
+  "Push along a table top in contact for about SECONDS of simulated time;
+return a plist of the figures."
+  (let* ((down (tf:axis-angle->quaternion (tf:make-3d-vector 1 0 0) pi))
+         ;; the bare fingertips end at the tool origin; a held 4 cm cube
+         ;; reaches 2 cm further
+         (contact-z (if held 0.08d0 0.06d0))
+         (scene (append (list (list :name :table :type :box :shape '(:box 0.4 0.4 0.2)
                                     :pose (tf:make-pose (tf:make-3d-vector 0.5d0 0 -0.04d0)
                                                         (tf:make-identity-rotation))))
-                 :gripper-pose (tf:make-pose (tf:make-3d-vector 0.5d0 0 0.07d0) down))
-      ;; into contact, then push along the surface for SECONDS of simulated time
-      (sim-move-gripper s (list (tf:make-pose (tf:make-3d-vector 0.5d0 0 0.057d0) down)))
+                        (when held
+                          (list (list :name :part :type :box :shape '(:box 0.04 0.04 0.04)
+                                      :pose (tf:make-pose (tf:make-3d-vector 0.5d0 0.25d0 0.2d0)
+                                                          (tf:make-identity-rotation)))))))
+         (at (lambda (x y z) (tf:make-pose (tf:make-3d-vector x y z) down))))
+    (with-sim (s :sensor preset :seed 1 :scene scene
+                 :gripper-pose (funcall at 0.5d0 (if held 0.25d0 0d0) (if held 0.2d0 0.1d0)))
+      (when held
+        (sim-grasp s :part)
+        (sim-move-gripper s (list (funcall at 0.5d0 0d0 0.1d0))))
+      ;; into contact (3 mm past the first touch), then push along the surface
+      (sim-move-gripper s (list (funcall at 0.5d0 0 (- contact-z 0.003d0))))
       (let* ((frames0 (sensor-model-frames (sim-sensor s)))
+             (steps0 (sim-steps s))
              (sim0 (sim-time s))
              (wall0 (assembly.core:monotonic-seconds))
-             (dist (* 0.05d0 (getf options :seconds) 0.5d0)))
-        (sim-move-gripper s (list (tf:make-pose (tf:make-3d-vector (+ 0.5d0 dist) 0 0.057d0) down)
-                                  (tf:make-pose (tf:make-3d-vector 0.5d0 0 0.057d0) down))
+             (dist (* 0.05d0 seconds 0.5d0)))
+        (sim-move-gripper s (list (funcall at (+ 0.5d0 dist) 0 (- contact-z 0.003d0))
+                                  (funcall at 0.5d0 0 (- contact-z 0.003d0)))
                           :motion :pushing :watch-sensor t)
         (let* ((wall (- (assembly.core:monotonic-seconds) wall0))
                (simulated (- (sim-time s) sim0))
                (frames (- (sensor-model-frames (sim-sensor s)) frames0)))
-          (push (list :sensor preset :simulated_s simulated :wall_s wall
-                      :sim_speed_factor (/ simulated wall)
-                      :wrench_rate_hz (/ frames simulated)
-                      :physics_hz (/ 1d0 (sim-physics-dt s)))
-                results)))))
-  (format t "~&~12A ~12A ~10A ~18A ~16A~%" "sensor" "simulated s" "wall s" "sim_speed_factor"
-          "wrench_rate_hz")
-  (dolist (r (reverse results))
-    (format t "~12A ~12,3F ~10,3F ~18,1F ~16,1F~%" (string-downcase (getf r :sensor))
-            (getf r :simulated_s) (getf r :wall_s) (getf r :sim_speed_factor)
-            (getf r :wrench_rate_hz)))
-  (let ((r (first results)))
-    (when (getf options :json)
-      (assembly.core:write-json-file (getf options :json)
-                                     (list :sim_speed_factor (getf r :sim_speed_factor)
-                                           :wrench_rate_hz (getf r :wrench_rate_hz)
-                                           :sensor (getf r :sensor)
-                                           :simulated_s (getf r :simulated_s)
-                                           :wall_s (getf r :wall_s)
-                                           :physics_hz (getf r :physics_hz)
-                                           :runs (reverse results))))))
+          (list :sensor preset :held (if held "part" "fingertips")
+                :simulated_s simulated :wall_s wall
+                :sim_speed_factor (/ simulated wall)
+                :wrench_rate_hz (/ frames simulated)
+                :step_us (/ (* 1d6 wall) (max 1 (- (sim-steps s) steps0)))
+                :physics_hz (/ 1d0 (sim-physics-dt s))))))))
+
+(let* ((options (assembly.core:parse-command-line
+                 (assembly.core:script-args)
+                 '((:json :string nil) (:sensor ("ideal" "realistic" "both") :both)
+                   (:seconds :real 5d0))))
+       (presets (if (eq (getf options :sensor) :both)
+                    '(:ideal :realistic)
+                    (list (getf options :sensor))))
+       (runs (loop for preset in presets
+                   append (loop for held in '(nil t)
+                                collect (%bench-push preset held (getf options :seconds)))))
+       (slowest (reduce (lambda (a b) (if (< (getf a :sim_speed_factor) (getf b :sim_speed_factor)) a b))
+                        runs)))
+  (format t "~&~10A ~11A ~12A ~8A ~17A ~15A ~8A~%" "sensor" "held" "simulated s" "wall s"
+          "sim_speed_factor" "wrench_rate_hz" "step µs")
+  (dolist (r runs)
+    (format t "~10A ~11A ~12,3F ~8,3F ~17,1F ~15,1F ~8,2F~%" (string-downcase (getf r :sensor))
+            (getf r :held) (getf r :simulated_s) (getf r :wall_s) (getf r :sim_speed_factor)
+            (getf r :wrench_rate_hz) (getf r :step_us)))
+  (format t "slowest run: ~,1F simulated s per wall s~%" (getf slowest :sim_speed_factor))
+  (when (getf options :json)
+    (assembly.core:write-json-file (getf options :json)
+                                   (list :sim_speed_factor (getf slowest :sim_speed_factor)
+                                         :wrench_rate_hz (getf slowest :wrench_rate_hz)
+                                         :slowest_run (format nil "~(~A~) ~A" (getf slowest :sensor)
+                                                              (getf slowest :held))
+                                         :physics_hz (getf slowest :physics_hz)
+                                         :runs runs))))

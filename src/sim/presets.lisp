@@ -50,14 +50,31 @@ fraction of critical damping for the hand's mass and inertia."
      :contact-stiffness 1d5 :contact-damping 300))
   "The named configurations, as data (keyword → plist of initargs):
 
- | preset     | rate   | low-pass | noise F / T         | bias drift            | latency | stutter          | wrist (k lin / k rot / ζ)        | friction | grasp slips above |
- |------------|--------|----------|---------------------|-----------------------|---------|------------------|----------------------------------|----------|-------------------|
- | :ideal     | 500 Hz | none     | 0 / 0               | 0                     | 0       | none             | 20000 N/m / locked / 0.9         | 0.5      | never             |
- | :realistic | 125 Hz | 5 Hz     | 0.05 N / 2 mN·m     | 0.01 N/√s, 0.5 mN·m/√s | 10 ms   | none (inject)    | 1500 N/m / 200 N·m/rad / 0.7     | 0.5      | (not modelled yet) |
+ | preset     | rate   | low-pass | noise F / T     | bias drift              | latency | wrist k lin / k rot / ζ          | friction | contacts (per point)    | grasp                      |
+ |------------|--------|----------|-----------------|-------------------------|---------|----------------------------------|----------|-------------------------|----------------------------|
+ | :ideal     | 500 Hz | none     | 0 / 0           | 0                       | 0       | 20000 N/m / locked / 0.9         | 0.5      | 1e5 N/m, 300 N·s/m      | rigid                      |
+ | :realistic | 125 Hz | 5 Hz     | 0.05 N / 2 mN·m | 0.01 N/√s, 0.5 mN·m/√s  | 10 ms   | 1500 N/m / 200 N·m/rad / 0.7     | 0.5      | 1e5 N/m, 300 N·s/m      | slips above 15 N / 0.3 N·m |
+
+Stutter, NaN frames and death are off in both; inject them with
+SENSOR-OPTIONS (:stutter-probability, :nan-times, :death-time …).  Both
+presets run the physics at 1 kHz; the arm moves at 5 cm/s and 0.5 rad/s,
+accelerating at 0.5 m/s² and 5 rad/s² (MAKE-SIM :MAX-SPEED).
 
 Rotational stiffness is capped at I/(4·dt²) per axis (I the hand's inertia
 about that axis, dt the physics step) because Bullet's spring rows are
 explicit; with the default hand that is about 250 N·m/rad at 1 kHz.
+
+Contacts are soft (btCollisionObject contact stiffness/damping on every
+dynamic body): a flat partial face contact then spreads its load over the
+touching area, as Gazebo/ODE's soft contacts do in the thesis' §3.2.1
+simulation, so an offset gives the torque signs of Fig. 3.3.  Four points
+of a face contact make it 4e5 N/m, in series with the wrist (≈2 % softer
+than the :ideal wrist alone).
+
+The :realistic grasp holds the part on a joint of its own that slides along
+the finger pads (tool y, z) and turns about the closing axis (tool x) when
+it carries more than 15 N or 0.3 N·m (see grasp.lisp); the :ideal grasp is
+rigid.
 
 The :realistic wrist is the Cartesian stiffness the thesis' LWR-4+ joint
 impedance (§4.3.1: 500…200 per joint) gives at the gripper, roughly.")
@@ -81,5 +98,6 @@ OVERRIDES replacing the preset's."
   (apply #'make-wrist-config (append overrides (getf (%preset name) :wrist))))
 
 (defun preset-value (name key)
-  "The preset NAME's value for KEY (:FRICTION, :GRASP-SLIP-FORCE)."
+  "The preset NAME's value for KEY (:FRICTION, :GRASP-SLIP-FORCE,
+:GRASP-SLIP-TORQUE, :CONTACT-STIFFNESS, :CONTACT-DAMPING)."
   (getf (%preset name) key))

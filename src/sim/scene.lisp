@@ -16,7 +16,8 @@
                    (grasp-slip-torque nil slip-torque-p)
                    (contact-stiffness nil stiffness-p) (contact-damping nil damping-p)
                    real-time-factor errors localisation-error object-offsets grasp-offset
-                   (physics-rate 1000) (max-speed 0.05d0) base-pose (reach 1.3d0)
+                   (physics-rate 1000) (max-speed 0.05d0) (max-acceleration 0.5d0)
+                   base-pose (reach 1.3d0)
                    (settle 0.3d0) (zero t) sink)
   "A simulation (a SIM) of the robot in the true world of SCENE (a list of
 object specs, see world.lisp).  SENSOR names a preset (:IDEAL or
@@ -27,7 +28,8 @@ grasp), GRASP-SLIP-TORQUE (N·m), CONTACT-STIFFNESS (N/m per contact point;
 NIL: Bullet's rigid contacts) and CONTACT-DAMPING (N·s/m) likewise.  SEED
 seeds every random draw.  ERRORS, a SCENE-ERRORS, gives the differences
 between truth and belief; otherwise they are drawn from the error arguments
-of MAKE-SCENE-ERRORS.  GRIPPER-POSE is the initial tool pose (default 0.5 m in
+of MAKE-SCENE-ERRORS.  MAX-SPEED (m/s) and MAX-ACCELERATION (m/s²) limit
+the tool origin's motion.  GRIPPER-POSE is the initial tool pose (default 0.5 m in
 front of the base, 0.4 m up, pointing down).  The hand settles for SETTLE
 simulated seconds and, with ZERO, the sensor is tared.  SINK receives every
 valid zero-compensated frame (STAMP VECTOR).  Free with DESTROY-SIM."
@@ -59,7 +61,8 @@ valid zero-compensated frame (STAMP VECTOR).  Free with DESTROY-SIM."
                                                 :localisation-error localisation-error
                                                 :object-offsets object-offsets
                                                 :grasp-offset grasp-offset))
-               :max-speed (coerce max-speed 'double-float)
+               :max-speed (%real-or-nil max-speed 'max-speed)
+               :max-acceleration (%real-or-nil max-acceleration 'max-acceleration)
                :base-pose (or base-pose (tf:make-identity-pose))
                :reach (coerce reach 'double-float)
                :sink sink)))
