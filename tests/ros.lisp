@@ -117,7 +117,7 @@
 
 (defun %config (&rest overrides)
   (apply #'make-ros-config :master-uri (%uri) :node-name "assembly_test"
-         :sensor-period 0.008d0 overrides))
+         :sensor-period 0.01d0 overrides))
 
 (defun %poll-until (fn timeout)
   "Poll FN (a cross-process condition: nothing to synchronise on) until true
@@ -143,10 +143,14 @@ or TIMEOUT seconds; its value or NIL."
 connected both ways and fresh wrench readings arrive (polled: the node is
 another process)."
   (let ((start (fluent-pulse-count *wrench-state-fluent*)))
-    (%poll-until (lambda ()
-                   (and (motion-client-connected-p (ros-robot-motion-client robot))
-                        (> (fluent-pulse-count *wrench-state-fluent*) (+ start 3))))
-                 timeout)))
+    (and (%poll-until (lambda ()
+                        (or (notevery #'child-process-alive-p *children*) ; died: give up
+                            (and (motion-client-connected-p (ros-robot-motion-client robot))
+                                 (> (fluent-pulse-count *wrench-state-fluent*) (+ start 3)))))
+                      timeout)
+         (every #'child-process-alive-p *children*))))
+
+(defvar *children* '() "The sim-node processes of the running test.")
 
 (defun call-with-ros-world (thunk)
   (unless *port* (setf *port* (free-port)))
@@ -162,8 +166,10 @@ another process)."
                (funcall thunk (lambda (&rest args)
                                 (let ((c (apply #'%start-sim-node args)))
                                   (push c children)
+                                  (setf *children* children)
                                   c)))
-             (serious-condition (c) (fail "unexpected ~S: ~A" (type-of c) c))))
+             (plan-failure (c) (fail "unexpected ~S: ~A" (type-of c) c))))
+      (setf *children* '())
       (dolist (c children) (stop-child-process c))
       (when *master* (stop-master *master*) (setf *master* nil))
       (label-roslisp-threads))))
@@ -302,4 +308,94 @@ given command-line strings (stopped by pid afterwards)."
                                       (ignore-errors
                                        (< (pose-distance goal (measured-gripper-pose robot)) 1d-6)))
                                     5)))))
+          (close-ros-robot robot))))))
+
+;;; End to end against the simulated robot in another process.
+
+(defun %pose-now (robot)
+  (ignore-errors (measured-gripper-pose robot)))
+
+(defun %wait-tf-messages (robot n &key (timeout 5))
+  "Wait until N more TF messages reached ROBOT's listener (polled)."
+  (let* ((l (ros-robot-tf robot))
+         (start (tf-listener-received l)))
+    (%poll-until (lambda () (>= (tf-listener-received l) (+ start n))) timeout)))
+
+(test ros.touch-over-ros-corrects-the-belief
+  ;; The plans' touch procedure in this process drives the simulated robot
+  ;; in the sim node through the master; the believed block is 1 cm off
+  ;; along x, and touching it along +x must pull the belief to the truth.
+  (with-timeout-and-leak-check (120)
+    (with-ros-world (spawn)
+      (funcall spawn "--scene" "touch-block" "--tf-rate" "100" "--node-name" "sim_touch")
+      (let ((robot (make-ros-robot :config (%config)))
+            (belief (make-scene-belief :touch-block))
+            (true-x (x (origin (getf (first (getf (scene-definition :touch-block) :scene))
+                                     :pose)))))
+        (unwind-protect
+             (progn
+               (is (%wait-for-driver robot :timeout 60) "the sim node did not come up")
+               (let ((before (x (origin (assembly.belief:object-pose :block :belief belief)))))
+                 (is (approx= 0.01d0 (- true-x before) 1d-9) "the scene's belief error changed")
+                 (let ((assembly.belief:*belief* belief)
+                       (assembly.platform:*robot* robot))
+                   (assembly.designators:with-process-modules-running (robot)
+                     (assembly.plans:touch :block :+x))
+                   (publish-belief-state (assembly.ros::%ros-markers robot)))
+                 (let ((after (x (origin (assembly.belief:object-pose :block :belief belief)))))
+                   (is (< (abs (- after true-x)) 0.003d0)
+                       "belief x ~,4F, truth ~,4F (was ~,4F)" after true-x before)
+                   (is (< (abs (- after true-x)) (abs (- before true-x)))))))
+          (close-ros-robot robot)
+          (assembly.belief:destroy-belief-state belief))))))
+
+(test ros.wrench-publisher-killed-mid-push-fails-the-push-and-stops-the-gripper
+  ;; The wrench comes through a separate force-torque driver process; it is
+  ;; killed (SIGKILL) while a long push runs.
+  (with-timeout-and-leak-check (120)
+    (with-ros-world (spawn)
+      (funcall spawn "--robot" "sim" "--wrench-topic" "/sim/ft_raw" "--zeroing" "absent"
+               "--tf-rate" "100" "--node-name" "sim_push")
+      (let* ((driver (funcall spawn "--ft-driver" "--in-topic" "/sim/ft_raw"
+                              "--node-name" "ft_driver"))
+             (robot (make-ros-robot :config (%config)))
+             (period (config-value (ros-robot-config robot) :sensor-period))
+             (outcome nil) (t-fail nil))
+        (unwind-protect
+             (progn
+               (is (%wait-for-driver robot :timeout 60) "sim node or ft driver did not come up")
+               (let* ((start (measured-gripper-pose robot))
+                      (goal (translate-pose start :x 0.2d0)) ; 4 s at 5 cm/s, in free space
+                      (worker (bt:make-thread
+                               (lambda ()
+                                 (handler-case
+                                     (progn (assembly.designators:pm-execute
+                                             robot (assembly.designators:make-designator
+                                                    :motion `((:type :pushing) (:poses (,goal))
+                                                              (:collision-mode :allow-all))))
+                                            (setf outcome :finished))
+                                   (serious-condition (c) (setf outcome c)))
+                                 (setf t-fail (monotonic-seconds)))
+                               :name "push worker")))
+                 ;; kill the driver once the gripper is moving
+                 (is (%poll-until (lambda () (let ((p (%pose-now robot)))
+                                               (and p (> (pose-distance start p) 0.01d0))))
+                                  10)
+                     "the push did not start")
+                 (let ((t-kill (monotonic-seconds)))
+                   (kill-child-process driver)
+                   (bt:join-thread worker)
+                   (is (typep outcome 'wrench-stream-lost) "the push ended with ~S" outcome)
+                   (is (typep outcome 'assembly.fluents:fluent-inactive))
+                   (is (<= (- t-fail t-kill) (+ (* 2 period) 0.015d0))
+                       "failed ~,1F ms after the kill (two periods: ~,1F ms)"
+                       (* 1000 (- t-fail t-kill)) (* 2000 period)))
+                 ;; the gripper stops: still after the cancel, far from the goal
+                 (is (%wait-tf-messages robot 10))
+                 (let ((p1 (%pose-now robot)))
+                   (is (%wait-tf-messages robot 20))
+                   (let ((p2 (%pose-now robot)))
+                     (is (< (pose-distance p1 p2) 0.0005d0)
+                         "still moving: ~,2F mm in 0.2 s" (* 1000 (pose-distance p1 p2)))
+                     (is (> (pose-distance p2 goal) 0.1d0))))))
           (close-ros-robot robot))))))

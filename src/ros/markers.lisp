@@ -108,3 +108,26 @@ started later still sees the last state).  Needs a running node."
   "Publish POSES as goal arrows."
   (roslisp:publish (%goal-marker-pub publisher)
                    (goal-pose-markers poses :frame (marker-publisher-frame publisher))))
+
+;;; The belief state as marker specs.
+
+(defun belief-marker-specs (&key (belief assembly.belief:*belief*))
+  "Marker specs (see BELIEF-MARKER-ARRAY) for every object of BELIEF: boxes,
+spheres and cylinders as themselves, other shapes (hulls, compounds,
+meshes) as their world-aligned bounding box."
+  (loop for name in (assembly.belief:object-names :belief belief)
+        collect (let ((shape (assembly.belief:object-shape name :belief belief))
+                      (pose (assembly.belief:object-pose name :belief belief)))
+                  (if (and (consp shape) (member (first shape) '(:box :sphere :cylinder))
+                           (every #'realp (rest shape)))
+                      (list :name name :pose pose :shape shape)
+                      (multiple-value-bind (lo hi) (assembly.belief:object-aabb name :belief belief)
+                        (list :name name
+                              :pose (make-pose (v* (v+ lo hi) 0.5d0) (make-identity-rotation))
+                              :shape (list :box (- (x hi) (x lo)) (- (y hi) (y lo))
+                                           (- (z hi) (z lo)))
+                              :color '(0.8 0.6 0.3 0.6)))))))
+
+(defun publish-belief-state (publisher &key (belief assembly.belief:*belief*))
+  "Publish every object of BELIEF on PUBLISHER's belief marker topic."
+  (publish-belief publisher (belief-marker-specs :belief belief)))

@@ -53,6 +53,9 @@ section assembly.ros.")
    ;; markers
    #:belief-marker-array #:goal-pose-markers #:marker-publisher
    #:make-marker-publisher #:publish-belief #:publish-goal-poses
+   #:belief-marker-specs #:publish-belief-state
+   ;; scenes
+   #:*sim-node-scenes* #:scene-definition #:make-scene-robot #:make-scene-belief
    ;; motion protocol
    #:encode-motion-goal #:decode-motion-goal #:encode-motion-result
    #:decode-motion-result #:motion-goal #:motion-result

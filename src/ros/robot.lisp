@@ -119,6 +119,9 @@ else MOTION."
 
 (defmethod held-object ((robot ros-robot)) (%held robot))
 
+(defmethod assembly.platform:robot-wrench-fluent ((robot ros-robot))
+  (wrench-subscriber-fluent (ros-robot-wrench robot)))
+
 (defmethod robot-time ((robot ros-robot)) (ros-time-now))
 
 (defmethod zero-wrench-sensor ((robot ros-robot))

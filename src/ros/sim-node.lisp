@@ -159,6 +159,7 @@ node.  Runs until STOP returns true; starts and stops the node."
     (:wrench-topic :string nil) (:zeroing-service :string nil)
     (:zeroing ("normal" "hang" "absent") :normal)
     (:robot ("sim" "logging") :sim)
+    (:sensor ("ideal" "realistic") :ideal) (:sensor-rate :real 100d0)
     (:scene :string nil)
     (:fake-wrench-hz :real 0d0)
     (:ft-driver :flag nil) (:in-topic :string "/sim/ft_raw")
@@ -191,9 +192,13 @@ sensor model, e.g. the logging robot)."
   (ecase (getf opts :robot)
     (:logging (make-instance 'assembly.platform:logging-robot))
     (:sim (let ((scene (getf opts :scene)))
-            (if scene
-                (uiop:symbol-call :assembly.ros :make-scene-robot scene)
-                (uiop:symbol-call :assembly.sim :make-sim-robot))))))
+            (apply (if scene
+                       (lambda (&rest args) (apply #'make-scene-robot scene args))
+                       (lambda (&rest args)
+                         (apply #'uiop:symbol-call :assembly.sim :make-sim-robot
+                                :belief nil :real-time-factor 1d0 args)))
+                   :sensor (getf opts :sensor)
+                   :sensor-options (list :rate-hz (getf opts :sensor-rate)))))))
 
 (defun sim-node-main (args)
   "Entry point of scripts/sim-node: parse ARGS (strings), run the node until
