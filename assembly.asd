@@ -195,11 +195,12 @@
                (:file "motion-ros")
                (:file "markers")
                (:file "robot")
+               (:file "scenes")
                (:file "sim-node")))
 
 (defsystem "assembly/ros-tests"
   :description "ROS integration tests (start their own roscore)."
-  :depends-on ("assembly/ros" "fiveam")
+  :depends-on ("assembly/ros" "assembly/plans" "fiveam")
   :pathname "tests/"
   :components ((:file "suite")
                (:file "ros" :depends-on ("suite")))
