@@ -481,7 +481,8 @@ wrist's linear stiffness."
   "On a fresh robot, PURSUE a contact watcher (aggregate force > 3 N on
 *WRENCH-STATE-FLUENT*) against a push 6 cm into a table (top at z 0.06);
 with GUARD the push also carries the watcher's fluent as its guard.
-Returns the pursue's value, the measured stop pose, that pose after 0.2 s
+Returns the pursue's value (the watcher's reading of the measured and sensor
+poses on contact, when it won), the measured stop pose, that pose after 0.2 s
 of idling, the force then, the simulated seconds the push took and the
 measured tool height at which the (sagging) hand first touches."
   (with-sim-robot (r :sensor sensor :belief nil
@@ -497,7 +498,11 @@ measured tool height at which the (sagging) hand first touches."
            (t0 (assembly.platform:robot-time r))
            (goal (list (tool-at 0.5d0 0d0 0d0)))
            (result (assembly.language:pursue
-                     (assembly.fluents:wait-for contact)
+                     ;; the watcher reads the pose while the push still runs:
+                     ;; pose readers never wait for the stepping thread
+                     (progn (assembly.fluents:wait-for contact)
+                            (list (assembly.platform:measured-gripper-pose r)
+                                  (assembly.platform:sensor-frame-pose r)))
                      (if guard
                          (perform-motion :pushing :poses goal :guard contact)
                          (perform-motion :pushing :poses goal))))
@@ -515,7 +520,15 @@ measured tool height at which the (sagging) hand first touches."
     (with-timeout-and-leak-check (60)
       (multiple-value-bind (result stopped later force took touch) (pursue-push sensor)
         (declare (ignore force))
-        (is (eq t result) "~A: the contact branch won (got ~S)" sensor result)
+        (is (and (consp result) (typep (first result) 'assembly.transforms:pose))
+            "~A: the contact branch won (got ~S)" sensor result)
+        (when (consp result)
+          (is (< 0.03d0 (zc (first result)) touch) "~A: the watcher read z = ~,4F on contact"
+              sensor (zc (first result)))
+          ;; (the push moves on between the two reads)
+          (is (approx= (zc (first result)) (- (zc (second result)) 0.1d0) 0.002d0)
+              "the sensor frame is 0.1 m behind (above) the tool frame: ~,4F vs ~,4F"
+              (zc (first result)) (zc (second result))))
         (is (< 0.03d0 (zc stopped) touch)
             "~A: stopped at z = ~,4F, past the first touch (~,4F) but long before the goal (0)"
             sensor (zc stopped) touch)
@@ -531,8 +544,8 @@ measured tool height at which the (sagging) hand first touches."
       (multiple-value-bind (result stopped later force took touch) (pursue-push sensor :guard t)
         (declare (ignore took))
         (multiple-value-bind (result2 stopped2) (pursue-push sensor :guard t)
-          (is (eq t result))
-          (is (eq t result2))
+          (is (consp result))
+          (is (consp result2))
           (is (assembly.transforms:pose= stopped stopped2 1d-12)
               "~A: stops at ~,5F and ~,5F" sensor (zc stopped) (zc stopped2)))
         ;; 3 N on the wrist spring is 0.15 mm (ideal) / 2 mm (realistic) past the touch
@@ -604,3 +617,27 @@ and after."
     (is (> fz 60d0) "the ideal grasp is rigid: ~,2F N" fz)
     (is (zerop slipped))
     (is (approx= before after 1d-3))))
+
+(test robot.sensor-death-fails-the-push-typed
+  (with-sim-robot (r :sensor :realistic :belief nil :sensor-options '(:death-time 1.0)
+                     :scene (list (box-spec :table 0.5d0 0d0 -0.04d0 0.2d0))
+                     :gripper-pose (tool-at 0.5d0 0d0 0.2d0))
+    (let ((failure (handler-case (progn (perform-motion :pushing
+                                                        :poses (list (tool-at 0.5d0 0d0 0.05d0)))
+                                        nil)
+                     (assembly.core:plan-failure (e) e))))
+      (is (typep failure 'wrench-sensor-silent))
+      (is (typep failure 'assembly.designators:motion-failure))
+      (is (typep failure 'assembly.fluents:fluent-inactive))
+      (when failure
+        (is (<= 1d0 (wrench-sensor-silent-at failure) 1.016d0))
+        (is (> (zc (assembly.platform:measured-gripper-pose r)) 0.1d0) "it stopped high up")))))
+
+(test robot.going-out-of-reach-changes-nothing
+  (with-sim-robot (r :belief nil :gripper-pose (tool-at 0.5d0 0d0 0.3d0))
+    (let ((before (assembly.platform:measured-gripper-pose r))
+          (base (assembly.sim::sim-base-pose (sim-robot-sim r))))
+      ;; the arm moves along with the base, so only a non-pose is refused
+      (signals assembly.designators:unreachable-goal (perform-motion :going :pose '(1 2 3)))
+      (is (assembly.transforms:pose= before (assembly.platform:measured-gripper-pose r) 1d-12))
+      (is (eq base (assembly.sim::sim-base-pose (sim-robot-sim r)))))))

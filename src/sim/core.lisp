@@ -44,6 +44,7 @@ call from any thread."
   (grasp-slipped 0d0 :type double-float)  ; total slip since the grasp (m + rad)
   (grasp-feedback (make-feedback-buffer) :type feedback-buffer)
   (commanded-pose nil)
+  (wrist-pose nil)                        ; the kinematic wrist's pose (immutable; any thread reads)
   (hand-inertia nil)
   ;; the sensor
   (sensor nil)

@@ -105,6 +105,7 @@ the wrist.  The old hand body and joint are destroyed.  VELOCITY, a list
          (wrist (phys-body world (phys-shape world '(:sphere 0.01d0)) :kinematic wrist-pose
                            :collides nil)))
     (setf (sim-wrist-body sim) wrist
+          (sim-wrist-pose sim) wrist-pose
           (sim-commanded-pose sim) tool-pose)
     (build-hand sim :pose wrist-pose)))
 
@@ -150,15 +151,16 @@ wrist), with the sign flipped (what the hand loads the sensor with)."
       out)))
 
 (defun sensor-pose (sim)
-  "The sensor frame's pose in :map (measured: the wrist, not the hand)."
-  (let ((wrist (phys-pose (sim-wrist-body sim))))
+  "The sensor frame's pose in :map (measured: the wrist, not the hand).  Any
+thread; does not block (reads the wrist pose of the last physics step)."
+  (let ((wrist (sim-wrist-pose sim)))
     (tf:make-pose (tf:origin wrist) (tf:q* (tf:orientation wrist) +sensor-rotation+))))
 
 (defun measured-tool-pose (sim)
   "The tool pose the encoders report: the kinematic chain (the wrist), not
-the deflected hand."
-  (bt:with-recursive-lock-held ((sim-lock sim))
-    (wrist->tool sim (phys-pose (sim-wrist-body sim)))))
+the deflected hand.  Any thread; does not block (the wrist pose of the last
+physics step)."
+  (wrist->tool sim (sim-wrist-pose sim)))
 
 (defun actual-hand-tool-pose (sim)
   "Where the tool frame of the (deflected) hand really is — ground truth for

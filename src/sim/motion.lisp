@@ -26,7 +26,9 @@
 (defun %physics-step (sim wrist-pose)
   (sb-sys:without-interrupts
     (let ((dt (sim-physics-dt sim)))
-      (when wrist-pose (phys-set-pose (sim-wrist-body sim) wrist-pose))
+      (when wrist-pose
+        (phys-set-pose (sim-wrist-body sim) wrist-pose)
+        (setf (sim-wrist-pose sim) wrist-pose))
       (phys-step (sim-physics-world sim) dt)
       (when (sim-grasp-joint sim) (%grasp-slip sim))
       (incf (sim-steps sim))
@@ -171,7 +173,7 @@ and, as second value, :GUARD when the guard stopped it (else NIL)."
         ;; normal end, failure or evaporation: hold the wrist where it is, so
         ;; the next step gives it zero velocity
         (sb-sys:without-interrupts
-          (phys-set-pose (sim-wrist-body sim) (phys-pose (sim-wrist-body sim)))))
+          (phys-set-pose (sim-wrist-body sim) (sim-wrist-pose sim))))
       (values (measured-tool-pose sim) guarded))))
 
 (defun sim-move-base (sim pose)

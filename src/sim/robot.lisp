@@ -134,8 +134,7 @@ which is also *ROBOT* and the active process module; its belief is
   (sim-commanded-pose (sim-robot-sim robot)))
 
 (defmethod platform:sensor-frame-pose ((robot sim-robot))
-  (let ((sim (sim-robot-sim robot)))
-    (bt:with-recursive-lock-held ((sim-lock sim)) (sensor-pose sim))))
+  (sensor-pose (sim-robot-sim robot)))
 
 (defmethod platform:held-object ((robot sim-robot))
   (let ((held (sim-held (sim-robot-sim robot))))
