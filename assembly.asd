@@ -143,7 +143,9 @@
                (:file "figures")
                (:file "sim-adapter")
                (:file "rigs")
-               (:file "experiments")))
+               (:file "experiments")
+               (:file "assemble")
+               (:file "batch")))
 
 (defsystem "assembly"
   :description "Force-sensitive, self-recovering robot assembly plans (CRAM style)."

@@ -28,16 +28,19 @@
    :pose (:xyz (0.05 0.0 0.0) :rpy (0 0 0)))
   (:name :chassis-holder :type :holder :yaw-steps 1
    :shape (:box 0.06 0.04 0.02)
-   :pose (:xyz (-0.15 0.15 0.0) :rpy (0 0 1.5707963267948966)))
+   :pose (:xyz (-0.15 0.15 0.01) :rpy (0 0 1.5707963267948966)))
   (:name :wing-holder :type :holder :yaw-steps 0
    :shape (:box 0.06 0.06 0.02)
-   :pose (:xyz (-0.15 -0.05 0.0) :rpy (0 0 0)))
+   :pose (:xyz (-0.15 -0.05 0.01) :rpy (0 0 0)))
   (:name :body-holder :type :holder :yaw-steps 2
    :shape (:box 0.12 0.05 0.02)
-   :pose (:xyz (-0.15 -0.18 0.0) :rpy (0 0 3.141592653589793)))
+   :pose (:xyz (-0.15 -0.18 0.01) :rpy (0 0 3.141592653589793)))
+  (:name :upper-holder :type :holder :yaw-steps 2
+   :shape (:box 0.12 0.05 0.02)
+   :pose (:xyz (0.05 -0.18 0.01) :rpy (0 0 3.141592653589793)))
   (:name :vertical-holder :type :holder :yaw-steps 3
    :shape (:box 0.04 0.04 0.08)
-   :pose (:xyz (0.2 0.18 0.0) :rpy (0 0 -1.5707963267948966))))
+   :pose (:xyz (0.2 0.18 0.04) :rpy (0 0 -1.5707963267948966))))
  :parts
  ;; Part shapes are lists of features, expanded into compound children by
  ;; src/plans/airplane.lisp (bottoms at the z given, x-y centred):
@@ -78,14 +81,14 @@
               (:pin (-0.03 0 0.024) 0.004 0.016))
    :grasp (:xyz (-0.03 0.0 0.024) :rpy (3.141592653589793 0 0))
    :pose (:xyz (-0.15 -0.18 0.02) :rpy (0 0 3.141592653589793)))
-  (:name :upper-body :type :upper-body :holder :body-holder
+  (:name :upper-body :type :upper-body :holder :upper-holder
    ;; a cap with a socket over the underbody pin (frame origin) and a 12 mm
    ;; bolt hole through its rear block, 45 mm behind
    :features ((:socket (0 0 0) 0.012 0.004 0.02)
               (:block (0.01 0 0.02) (0.09 0.036 0.008))
               (:plate-with-hole (-0.045 0 0) (0.03 0.036 0.028) 0.012 (0 0)))
    :grasp (:xyz (0.01 0 0.028) :rpy (3.141592653589793 0 0))
-   :pose (:xyz (-0.15 -0.18 0.08) :rpy (0 0 3.141592653589793)))
+   :pose (:xyz (0.05 -0.18 0.02) :rpy (0 0 3.141592653589793)))
   (:name :bolt :type :bolt :holder :vertical-holder
    :mesh "data/ycb/072-c_toy_airplane.stl"
    ;; 8 mm across (2 mm per side in the 12 mm hole), 26 mm long, with a head

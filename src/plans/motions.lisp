@@ -35,6 +35,11 @@ trajectory's end (thesis: 100 attempts)."))
 
 ;;; Motions
 
+(defparameter *sensor-period* 0.008d0
+  "Seconds between wrench readings assumed by sampling and gating (125 Hz,
+the thesis' sensor).  Faster sensors are sampled at this rate.")
+
+
 (define-task-variable *motion-guard* nil
   "NIL or a fluent: while a contact motion runs, a backend that supports
 guarded motions stops the gripper in the control cycle in which this fluent
@@ -91,10 +96,6 @@ push reaction positive), rotated by the measured sensor orientation."
     (wrench->task-wrench (wrench-force w) (wrench-torque w)
                          :orientation (orientation (sensor-frame-pose robot))
                          :convention convention)))
-
-(defparameter *sensor-period* 0.008d0
-  "Seconds between wrench readings assumed by sampling and gating (125 Hz,
-the thesis' sensor).  Faster sensors are sampled at this rate.")
 
 (defun sample-task-wrench (n &key (robot *robot*) (convention :auto))
   "The mean TASK-WRENCH over N readings of ROBOT's wrench fluent taken one

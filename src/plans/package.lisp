@@ -63,5 +63,7 @@ voters, trajectories) need no robot.")
    #:sim-adapter-robot #:make-trial-robot #:destroy-trial-robot #:call-with-trial-robot
    #:plot-offsets-by-pushes #:plot-adjustment-path #:plot-confusion-matrix
    #:plot-force-traces #:run-gnuplot #:gnuplot-failed #:*gnuplot*
+   ;; the assembly and the scripts
+   #:assemble-airplane #:assemble-step #:assemble-main #:experiment-main #:run-script
    ;; bracketing step search (centre-of-pressure method)
    #:cop-search #:make-cop-search #:cop-search-next #:cop-search-correction))

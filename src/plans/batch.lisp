@@ -1,0 +1,276 @@
+;;;; The command-line entry points behind scripts/assemble and
+;;;; scripts/experiment: option parsing, tables on stdout, progress on
+;;;; stderr, --json numbers, --log JSON-lines traces, figures in results/.
+
+(in-package #:assembly.plans)
+
+(defun %mean (xs) (if xs (/ (reduce #'+ xs) (float (length xs) 1d0)) 0d0))
+
+(defun %results-dir (dir)
+  (uiop:ensure-directory-pathname (or dir "results/")))
+
+(defun %safe-figure (thunk)
+  "Call THUNK; a missing or failing gnuplot is reported, not fatal."
+  (handler-case (let ((png (funcall thunk))) (format t "~&figure: ~A~%" (enough-namestring png)) png)
+    (gnuplot-failed (e) (format *error-output* "~&warning: ~A~%" e) nil)))
+
+;;; scripts/assemble
+
+(defparameter +assemble-options+
+  '((:seed :integer 1) (:offset-mm :real 25d0) (:no-touch :flag nil) (:json :string nil)
+    (:log :string nil) (:sensor ("ideal" "realistic") :ideal)
+    (:method ("thesis" "voting" "cop" "spiral") :cop))
+  "Options of scripts/assemble.")
+
+(defun assemble-main (&optional (args (script-args)))
+  "scripts/assemble [--seed N] [--offset-mm X] [--no-touch] [--json FILE]
+[--log FILE] [--sensor ideal|realistic] [--method cop|thesis|voting|spiral]:
+assemble the airplane once and print a table per step.  Returns true when
+every step succeeded."
+  (let* ((o (parse-command-line args +assemble-options+))
+         (t0 (monotonic-seconds))
+         (rows (with-log-file ((getf o :log))
+                 (format *error-output* "~&assemble: seed ~D, offset ~,1F mm, ~(~A~) sensor, ~:[no touch~;touch~], ~(~A~)~%"
+                         (getf o :seed) (getf o :offset-mm) (getf o :sensor)
+                         (not (getf o :no-touch)) (getf o :method))
+                 (assemble-airplane :seed (getf o :seed) :offset-mm (getf o :offset-mm)
+                                    :touch (not (getf o :no-touch)) :sensor (getf o :sensor)
+                                    :method (getf o :method))))
+         (wall (- (monotonic-seconds) t0)))
+    (format t "~&~%Airplane assembly (thesis Fig. 4.2), localisation error ~,1F mm, ~(~A~) sensor~%"
+            (getf o :offset-mm) (getf o :sensor))
+    (format t "~&~26A ~7A ~6A ~7A ~9A ~7A~%" "step" "success" "pushes" "touches" "error mm" "sim s")
+    (dolist (r rows)
+      (format t "~&~(~26A~) ~7A ~6D ~7D ~9,2F ~7,2F~%" (getf r :step)
+              (if (getf r :success) "yes" "NO") (getf r :pushes) (getf r :touches)
+              (getf r :error-mm) (getf r :sim-s)))
+    (format t "~&~D of ~D steps succeeded; ~,1F s simulated, ~,1F s wall~%"
+            (count-if (lambda (r) (getf r :success)) rows) (length rows)
+            (reduce #'+ rows :key (lambda (r) (getf r :sim-s))) wall)
+    (when (getf o :json)
+      (write-json-file (getf o :json)
+                       (list :seed (getf o :seed) :offset_mm (getf o :offset-mm)
+                             :touch (not (getf o :no-touch)) :sensor (getf o :sensor)
+                             :method (getf o :method) :wall_s wall
+                             :steps (mapcar (lambda (r)
+                                              (list :step (getf r :step) :success (getf r :success)
+                                                    :pushes (getf r :pushes) :touches (getf r :touches)
+                                                    :error_mm (getf r :error-mm)
+                                                    :sim_s (getf r :sim-s)))
+                                            rows))))
+    (every (lambda (r) (getf r :success)) rows)))
+
+;;; scripts/experiment push-adjust
+
+(defparameter +push-options+
+  '((:trials :integer 100) (:seed :integer 1)
+    (:method ("thesis" "voting" "cop" "spiral") :thesis)
+    (:sensor ("ideal" "realistic") :ideal) (:scale ("thesis" "airplane") :thesis)
+    (:json :string nil) (:log :string nil) (:figures :string "results/")
+    (:workers :integer 2) (:no-figures :flag nil))
+  "Options of scripts/experiment push-adjust.")
+
+(defun experiment-push-adjust (args)
+  (let* ((o (parse-command-line args +push-options+))
+         (n (getf o :trials)) (seed (getf o :seed))
+         (t0 (monotonic-seconds))
+         (trials (with-log-file ((getf o :log))
+                   (run-trials n (lambda (i)
+                                   (push-adjust-trial :scale (getf o :scale) :method (getf o :method)
+                                                      :sensor (getf o :sensor) :seed (+ seed i)))
+                               :label "push-adjust" :workers (getf o :workers))))
+         (wall (- (monotonic-seconds) t0))
+         (summary (summarise-push-trials trials wall)))
+    (format t "~&~%Push-adjust (thesis Table 4.1): ~(~A~) method, ~(~A~) scale, ~(~A~) sensor, ~D trials from seed ~D~%"
+            (getf o :method) (getf o :scale) (getf o :sensor) n seed)
+    (format t "~&~12A ~8A ~8A ~8A ~8A ~8A ~9A ~9A~%"
+            "success" "push avg" "push med" "push min" "push max" "err mm" "wall s" "sim s")
+    (format t "~&~5D/~4A ~8,2F ~8D ~8D ~8D ~8,2F ~9,1F ~9,1F~%"
+            (getf summary :successes) n (getf summary :pushes_mean) (getf summary :pushes_median)
+            (getf summary :pushes_min) (getf summary :pushes_max)
+            (%mean (mapcar (lambda (tr) (getf tr :xy-error-mm)) trials)) wall (getf summary :sim_s))
+    (format t "~&thesis (Gazebo, 100 trials): 98/100, pushes avg 33.7, med 33, min 8, max 68, 5236 s~%")
+    (unless (getf o :no-figures)
+      (let ((dir (%results-dir (getf o :figures)))
+            (tag (format nil "~(~A-~A-~A~)" (getf o :method) (getf o :scale) (getf o :sensor))))
+        (%safe-figure (lambda () (plot-offsets-by-pushes trials dir
+                                                         :name (format nil "fig-4-3-offsets-~A" tag)
+                                                         :title (format nil "Target offsets by pushes (~A)" tag))))
+        (let ((longest (reduce (lambda (a b) (if (> (length (getf b :path)) (length (getf a :path))) b a))
+                               (remove-if-not (lambda (tr) (getf tr :success)) trials)
+                               :initial-value (first trials))))
+          (when longest
+            (%safe-figure (lambda ()
+                            (plot-adjustment-path (getf longest :path)
+                                                  (cons (getf longest :dx) (getf longest :dy))
+                                                  dir :name (format nil "fig-4-4-path-~A" tag)
+                                                  :title (format nil "Adjustment path (~A)" tag))))))))
+    (when (getf o :json)
+      (write-json-file (getf o :json)
+                       (append summary
+                               (list :method (getf o :method) :scale (getf o :scale)
+                                     :sensor (getf o :sensor) :seed seed
+                                     :offsets (mapcar (lambda (tr) (list :dx (getf tr :dx) :dy (getf tr :dy)
+                                                                         :pushes (getf tr :pushes)
+                                                                         :success (getf tr :success)))
+                                                      trials)))))
+    summary))
+
+;;; scripts/experiment classifier
+
+(defparameter +classifier-options+
+  '((:scenario :string "all") (:trials :integer 5) (:seed :integer 1)
+    (:sensor ("ideal" "realistic") :realistic) (:json :string nil) (:log :string nil)
+    (:figures :string "results/") (:workers :integer 2) (:no-figures :flag nil))
+  "Options of scripts/experiment classifier.  --trials is per scenario,
+direction and magnitude.")
+
+(defun %scenario-list (name)
+  (if (string-equal name "all")
+      *classifier-scenarios*
+      (let ((k (intern (string-upcase name) :keyword)))
+        (unless (member k *classifier-scenarios*)
+          (error 'bad-command-line :argument name
+                                   :reason (format nil "unknown scenario; known: all ~{~(~A~)~^ ~}"
+                                                   *classifier-scenarios*)))
+        (list k))))
+
+(defun %magnitudes (scenario)
+  (if (eq scenario :thesis-box) '(0.3d0 0.6d0 0.9d0) '(0.005d0 0.01d0 0.015d0 0.02d0)))
+
+(defun experiment-classifier (args)
+  (let* ((o (parse-command-line args +classifier-options+))
+         (scenarios (%scenario-list (getf o :scenario)))
+         (jobs (loop for sc in scenarios
+                     append (loop for class in +offset-classes+
+                                  append (loop for m in (%magnitudes sc)
+                                               append (loop for k below (getf o :trials)
+                                                            collect (list sc class m k))))))
+         (t0 (monotonic-seconds))
+         (results (with-log-file ((getf o :log))
+                    (run-trials (length jobs)
+                                (lambda (i)
+                                  (destructuring-bind (sc class m k) (nth i jobs)
+                                    (list* :scenario sc :magnitude m
+                                           (classifier-trial :scenario sc :class class :magnitude m
+                                                             :sensor (getf o :sensor)
+                                                             :seed (+ (getf o :seed) (* 1000 k) i)
+                                                             :record-trace (zerop k)))))
+                                :label "classifier" :workers (getf o :workers))))
+         (wall (- (monotonic-seconds) t0))
+         (json '()) (all-h '()) (all-c '()))
+    (format t "~&~%Classifier accuracy (thesis Table 4.2), ~(~A~) sensor, ~D pushes per offset~%"
+            (getf o :sensor) (getf o :trials))
+    (format t "~&~26A ~10A ~10A ~6A~%" "scenario" "heuristic" "CoP" "n")
+    (dolist (sc scenarios)
+      (let* ((rs (remove-if-not (lambda (r) (eq (getf r :scenario) sc)) results))
+             (h (mapcar (lambda (r) (cons (getf r :true) (getf r :heuristic))) rs))
+             (c (mapcar (lambda (r) (cons (getf r :true) (getf r :cop))) rs))
+             (mh (confusion-matrix h)) (mc (confusion-matrix c)))
+        (setf all-h (append all-h h) all-c (append all-c c))
+        (format t "~&~(~26A~) ~10,3F ~10,3F ~6D~%" sc (matrix-accuracy mh) (matrix-accuracy mc) (length rs))
+        (push (list :scenario sc :heuristic_accuracy (matrix-accuracy mh)
+                    :cop_accuracy (matrix-accuracy mc)
+                    :heuristic_confusion mh :cop_confusion mc :n (length rs))
+              json)))
+    (let ((mh (confusion-matrix all-h)) (mc (confusion-matrix all-c)))
+      (format t "~&~26A ~10,3F ~10,3F ~6D~%" "total" (matrix-accuracy mh) (matrix-accuracy mc)
+              (length results))
+      (format t "~&thesis heuristic on the real robot: 0.261 0.227 0.750 0.387 0.659, total 0.486~%")
+      (format t "~&rows: actual +x -x +y -y; columns: classified +x -x +y -y none~%heuristic ~S~%CoP       ~S~%" mh mc)
+      (unless (getf o :no-figures)
+        (let ((dir (%results-dir (getf o :figures))))
+          (%safe-figure (lambda () (plot-confusion-matrix mh dir :name "fig-4-5-confusion-heuristic"
+                                                                 :title "Thesis heuristic, all scenarios (cf. Fig. 4.5)")))
+          (%safe-figure (lambda () (plot-confusion-matrix mc dir :name "fig-4-5-confusion-cop"
+                                                                 :title "Centre-of-pressure classifier, all scenarios")))
+          ;; Appendix A: per scenario, the first trace of each direction at 10 mm
+          (dolist (sc scenarios)
+            (let ((traces (loop for class in +offset-classes+
+                                for r = (find-if (lambda (r) (and (eq (getf r :scenario) sc)
+                                                                  (eq (getf r :true) class)
+                                                                  (getf r :trace)))
+                                                 results)
+                                when r append (list class (getf r :trace)))))
+              (when traces
+                (%safe-figure (lambda () (plot-force-traces traces dir
+                                                            :name (format nil "appendix-a-~(~A~)" sc)
+                                                            :title (format nil "Contact wrench, ~(~A~)" sc)))))))))
+      (when (getf o :json)
+        (write-json-file (getf o :json)
+                         (list :sensor (getf o :sensor) :trials_per_offset (getf o :trials)
+                               :accuracy (matrix-accuracy mc) :heuristic_accuracy (matrix-accuracy mh)
+                               :cop_accuracy (matrix-accuracy mc)
+                               :heuristic_confusion mh :cop_confusion mc
+                               :scenarios (reverse json) :wall_s wall)))
+      (list :heuristic (matrix-accuracy mh) :cop (matrix-accuracy mc)))))
+
+;;; scripts/experiment touch
+
+(defparameter +touch-options+
+  '((:trials :integer 50) (:seed :integer 1) (:sensor ("ideal" "realistic") :realistic)
+    (:json :string nil) (:log :string nil) (:workers :integer 2))
+  "Options of scripts/experiment touch (--trials per scenario and method).")
+
+(defun experiment-touch (args)
+  (let* ((o (parse-command-line args +touch-options+))
+         (scenarios (mapcar #'first *touch-scenarios*))
+         (jobs (loop for sc in scenarios
+                     append (loop for m in *touch-methods*
+                                  append (loop for k below (getf o :trials) collect (list sc m k)))))
+         (t0 (monotonic-seconds))
+         (results (with-log-file ((getf o :log))
+                    (run-trials (length jobs)
+                                (lambda (i)
+                                  (destructuring-bind (sc m k) (nth i jobs)
+                                    (list* :scenario sc :method m
+                                           (touch-trial :scenario sc :method m :sensor (getf o :sensor)
+                                                        :seed (+ (getf o :seed) k)))))
+                                :label "touch" :workers (getf o :workers))))
+         (wall (- (monotonic-seconds) t0))
+         (json '()))
+    (format t "~&~%Touch (thesis Table 4.3): |belief - truth| in mm after touching, ~(~A~) sensor, initial offsets 20-30 mm, ~D trials each~%"
+            (getf o :sensor) (getf o :trials))
+    (format t "~&~24A ~18A ~8A ~8A ~8A ~8A ~6A~%" "scenario" "method" "p50 x" "p95 x" "p50 y" "p95 y" "missed")
+    (flet ((stats (rs key p) (percentile (mapcar (lambda (r) (abs (getf r key))) rs) p)))
+      (dolist (m *touch-methods*)
+        (let ((all (remove-if-not (lambda (r) (eq (getf r :method) m)) results)))
+          (dolist (sc scenarios)
+            (let ((rs (remove-if-not (lambda (r) (eq (getf r :scenario) sc)) all)))
+              (format t "~&~(~24A~) ~(~18A~) ~8,2F ~8,2F ~8,2F ~8,2F ~6D~%" sc m
+                      (stats rs :error-x-mm 50) (stats rs :error-x-mm 95)
+                      (stats rs :error-y-mm 50) (stats rs :error-y-mm 95)
+                      (count-if (lambda (r) (getf r :missed)) rs))))
+          (push (list :method m :error_mm_p95_x (stats all :error-x-mm 95)
+                      :error_mm_p95_y (stats all :error-y-mm 95)
+                      :error_mm_p50_x (stats all :error-x-mm 50)
+                      :error_mm_p50_y (stats all :error-y-mm 50)
+                      :missed (count-if (lambda (r) (getf r :missed)) all) :n (length all))
+                json))))
+    (format t "~&thesis, real robot: without 26-32 / 8-12 mm and 15-20 / 6-8 mm; with 0-3 / 2-5 and 0-3 / 1-4 mm~%")
+    (when (getf o :json)
+      (write-json-file (getf o :json) (list :sensor (getf o :sensor) :trials (getf o :trials)
+                                            :methods (reverse json) :wall_s wall)))
+    (reverse json)))
+
+(defun experiment-main (&optional (args (script-args)))
+  "scripts/experiment push-adjust|classifier|touch [options]: run one of the
+thesis' experiments (see +PUSH-OPTIONS+, +CLASSIFIER-OPTIONS+,
++TOUCH-OPTIONS+)."
+  (let ((which (first args)))
+    (cond ((equal which "push-adjust") (experiment-push-adjust (rest args)))
+          ((equal which "classifier") (experiment-classifier (rest args)))
+          ((equal which "touch") (experiment-touch (rest args)))
+          (t (error 'bad-command-line :argument which
+                                      :reason "expected push-adjust, classifier or touch")))))
+
+(defun run-script (function)
+  "Run the script entry FUNCTION, exit 0 on a true value, 1 on NIL, 2 with
+a message on a bad command line or another error."
+  (handler-case (let ((ok (funcall function)))
+                  (finish-output) (finish-output *error-output*)
+                  (sb-ext:exit :code (if ok 0 1) :abort t))
+    (bad-command-line (e) (format *error-output* "~&~A~%" e) (finish-output *error-output*)
+      (sb-ext:exit :code 2 :abort t))
+    (error (e) (format *error-output* "~&error: ~A~%" e) (finish-output *error-output*)
+      (sb-ext:exit :code 2 :abort t))))
