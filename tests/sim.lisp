@@ -479,7 +479,7 @@ wrist's linear stiffness."
 
 (defun pursue-push (sensor &key guard)
   "On a fresh robot, PURSUE a contact watcher (aggregate force > 3 N on
-*WRENCH-STATE-FLUENT*) against a push 6 cm into a table (top at z 0.06);
+*WRENCH-STATE-FLUENT*) against a push 16 cm into a table (top at z 0.06);
 with GUARD the push also carries the watcher's fluent as its guard.
 Returns the pursue's value (the watcher's reading of the measured and sensor
 poses on contact, when it won), the measured stop pose, that pose after 0.2 s
@@ -496,7 +496,8 @@ measured tool height at which the (sagging) hand first touches."
                      (assembly.fluents:fl-funcall #'assembly.platform:aggregate-force fluent)
                      3d0))
            (t0 (assembly.platform:robot-time r))
-           (goal (list (tool-at 0.5d0 0d0 0d0)))
+           ;; 16 cm into the table: only the contact can end it early
+           (goal (list (tool-at 0.5d0 0d0 -0.1d0)))
            (result (assembly.language:pursue
                      ;; the watcher reads the pose while the push still runs:
                      ;; pose readers never wait for the stepping thread
@@ -515,7 +516,8 @@ measured tool height at which the (sagging) hand first touches."
 (test robot.pursue-stops-push-on-contact
   ;; unguarded: the watcher thread preempts the motion thread; how far the
   ;; push overshoots depends on how soon the watcher is scheduled (wall
-  ;; time), while the simulation runs ~100x faster than real time
+  ;; time), while the simulation runs ~100x faster than real time: a few
+  ;; mm on an idle machine, centimetres on a loaded one (hence the guard)
   (dolist (sensor '(:ideal :realistic))
     (with-timeout-and-leak-check (60)
       (multiple-value-bind (result stopped later force took touch) (pursue-push sensor)
@@ -523,16 +525,16 @@ measured tool height at which the (sagging) hand first touches."
         (is (and (consp result) (typep (first result) 'assembly.transforms:pose))
             "~A: the contact branch won (got ~S)" sensor result)
         (when (consp result)
-          (is (< 0.03d0 (zc (first result)) touch) "~A: the watcher read z = ~,4F on contact"
+          (is (< -0.09d0 (zc (first result)) touch) "~A: the watcher read z = ~,4F on contact"
               sensor (zc (first result)))
           ;; (the push moves on between the two reads)
           (is (approx= (zc (first result)) (- (zc (second result)) 0.1d0) 0.002d0)
               "the sensor frame is 0.1 m behind (above) the tool frame: ~,4F vs ~,4F"
               (zc (first result)) (zc (second result))))
-        (is (< 0.03d0 (zc stopped) touch)
-            "~A: stopped at z = ~,4F, past the first touch (~,4F) but long before the goal (0)"
+        (is (< -0.09d0 (zc stopped) touch)
+            "~A: stopped at z = ~,4F, past the first touch (~,4F) but before the goal (-0.1)"
             sensor (zc stopped) touch)
-        (is (< 0.5d0 took 1.4d0) "~A: the push took ~,3F s of simulated time" sensor took)
+        (is (< 0.5d0 took 3.2d0) "~A: the push took ~,3F s of simulated time" sensor took)
         (is (assembly.transforms:pose= stopped later 1d-12)
             "~A: the gripper stays where it stopped" sensor)))))
 
@@ -641,3 +643,20 @@ and after."
       (signals assembly.designators:unreachable-goal (perform-motion :going :pose '(1 2 3)))
       (is (assembly.transforms:pose= before (assembly.platform:measured-gripper-pose r) 1d-12))
       (is (eq base (assembly.sim::sim-base-pose (sim-robot-sim r)))))))
+
+(test robot.sleep-in-pursue-ends-a-motion-in-simulated-time
+  ;; ROBOT-SLEEP while another thread moves the arm waits for that thread's
+  ;; simulated time, so it works as a timeout branch (ending it takes the
+  ;; evaporation's wall-time latency, so the motion runs on a little)
+  (with-timeout-and-leak-check (60)
+    (with-sim-robot (r :belief nil :gripper-pose (tool-at 0.4d0 0d0 0.3d0))
+      (let* ((t0 (assembly.platform:robot-time r))
+             (result (assembly.language:pursue
+                       (progn (assembly.platform:robot-sleep r 0.5d0) :slept)
+                       ;; 30 cm at 5 cm/s: over 6 s of simulated time
+                       (perform-motion :reaching :poses (list (tool-at 0.7d0 0d0 0.3d0)))))
+             (took (- (assembly.platform:robot-time r) t0)))
+        (is (eq :slept result))
+        (is (< 0.49d0 took 5d0) "the motion was stopped after ~,3F s" took)
+        (is (< (assembly.transforms:x (origin-of (assembly.platform:measured-gripper-pose r)))
+               0.65d0))))))

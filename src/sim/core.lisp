@@ -9,6 +9,10 @@
 (recursive), in the thread that runs a motion; readers (poses, time) may
 call from any thread."
   (lock (bt:make-recursive-lock "sim world"))
+  ;; threads waiting for simulated time another thread is stepping
+  (tick-lock (sb-thread:make-mutex :name "sim ticks"))
+  (tick-queue (sb-thread:make-waitqueue :name "sim ticks"))
+  (sleepers 0 :type fixnum)
   (physics-world nil)
   (objects (make-hash-table :test 'eq))
   (clock (make-sim-clock))

@@ -42,17 +42,47 @@ enough, and a death is noticed less than two periods after it)."
   (> (- (sim-time sim) (sim-last-frame-time sim))
      (* (sim-sensor-timeout sim) (sensor-period (sim-sensor-config sim)))))
 
+(defun %tick (sim)
+  "Wake the threads waiting in SIM-IDLE for simulated time (the stepping
+thread calls this every control period and when it lets go of the world)."
+  (when (plusp (sim-sleepers sim))
+    (sb-thread:with-mutex ((sim-tick-lock sim))
+      (sb-thread:condition-broadcast (sim-tick-queue sim)))))
+
 (defun sim-idle (sim seconds)
-  "Hold the wrist still for SECONDS of simulated time (the world keeps
-running: the hand settles, the sensor publishes).  Blocks the caller; paced
+  "Let SECONDS of simulated time pass with the wrist held still (the world
+keeps running: the hand settles, the sensor publishes).  When no other
+thread is stepping the world, this thread steps it, a control period at a
+time; while another thread runs a motion, it waits for that thread's
+simulated time instead (so a ROBOT-SLEEP in one branch of a PURSUE can end
+a motion in another).  Blocks the caller; preemptible between steps; paced
 when the clock has a real-time factor."
-  (let ((seconds (check-finite seconds 'seconds 'sim-idle)))
-    (bt:with-recursive-lock-held ((sim-lock sim))
-      (clock-restart-pacing (sim-clock sim))
-      (loop repeat (max 0 (round seconds (sim-physics-dt sim)))
-            for i from 1
-            do (%physics-step sim nil)
-               (when (zerop (mod i 4)) (clock-pace (sim-clock sim)))))))
+  (let* ((seconds (check-finite seconds 'seconds 'sim-idle))
+         (half-step (* 0.5d0 (sim-physics-dt sim)))
+         (target (+ (sim-time sim) seconds))
+         (chunk (max 1 (round (sim-control-dt sim) (sim-physics-dt sim))))
+         (lock (sim-lock sim))
+         (first t))
+    (declare (ignorable lock))
+    (flet ((done-p () (>= (+ (sim-time sim) half-step) target))
+           (step-chunk ()
+             (when first (clock-restart-pacing (sim-clock sim)) (setf first nil))
+             (loop repeat chunk until (>= (+ (sim-time sim) half-step) target)
+                   do (%physics-step sim nil))
+             (clock-pace (sim-clock sim))))
+      (loop until (done-p)
+            do (let ((stepped nil))
+                 (sb-thread:with-recursive-lock (lock :wait-p nil)
+                   (setf stepped t)
+                   (step-chunk))
+                 (unless stepped
+                   ;; another thread is stepping: wait for its ticks
+                   (sb-thread:with-mutex ((sim-tick-lock sim))
+                     (incf (sim-sleepers sim))
+                     (unwind-protect
+                          (sb-thread:condition-wait (sim-tick-queue sim) (sim-tick-lock sim)
+                                                    :timeout 0.01)
+                       (decf (sim-sleepers sim))))))))))
 
 (defun check-goal (sim goal motion)
   "Signal UNREACHABLE-GRIPPER-GOAL unless GOAL is a pose within reach."
@@ -169,11 +199,13 @@ and, as second value, :GUARD when the guard stopped it (else NIL)."
                           (when (%guard-true-p guard)
                             (setf guarded :guard)))
                         (when (zerop (mod steps ticks-per-control))
+                          (%tick sim)
                           (clock-pace clock)))))
         ;; normal end, failure or evaporation: hold the wrist where it is, so
         ;; the next step gives it zero velocity
         (sb-sys:without-interrupts
-          (phys-set-pose (sim-wrist-body sim) (sim-wrist-pose sim))))
+          (phys-set-pose (sim-wrist-body sim) (sim-wrist-pose sim)))
+        (%tick sim))
       (values (measured-tool-pose sim) guarded))))
 
 (defun sim-move-base (sim pose)
