@@ -117,7 +117,7 @@
 
 (defun %config (&rest overrides)
   (apply #'make-ros-config :master-uri (%uri) :node-name "assembly_test"
-         :sensor-period 0.01d0 overrides))
+         :sensor-period 0.02d0 overrides))
 
 (defun %poll-until (fn timeout)
   "Poll FN (a cross-process condition: nothing to synchronise on) until true
@@ -343,6 +343,8 @@ given command-line strings (stopped by pid afterwards)."
                      (assembly.plans:touch :block :+x))
                    (publish-belief-state (assembly.ros::%ros-markers robot)))
                  (let ((after (x (origin (assembly.belief:object-pose :block :belief belief)))))
+                   (format t "~&    [touch over ROS: belief x error ~,2F mm -> ~,2F mm]~%"
+                           (* 1000 (- before true-x)) (* 1000 (- after true-x)))
                    (is (< (abs (- after true-x)) 0.003d0)
                        "belief x ~,4F, truth ~,4F (was ~,4F)" after true-x before)
                    (is (< (abs (- after true-x)) (abs (- before true-x)))))))
@@ -385,6 +387,8 @@ given command-line strings (stopped by pid afterwards)."
                  (let ((t-kill (monotonic-seconds)))
                    (kill-child-process driver)
                    (bt:join-thread worker)
+                   (format t "~&    [push failed ~,1F ms after the driver was killed; gate ~,1F ms]~%"
+                           (* 1000 (- t-fail t-kill)) (* 2000 period))
                    (is (typep outcome 'wrench-stream-lost) "the push ended with ~S" outcome)
                    (is (typep outcome 'assembly.fluents:fluent-inactive))
                    (is (<= (- t-fail t-kill) (+ (* 2 period) 0.015d0))

@@ -43,6 +43,7 @@ section assembly.ros.")
    #:tf-buffer #:make-tf-buffer #:tf-buffer-set #:lookup-transform
    #:can-transform-p #:tf-buffer-frames #:clear-tf-buffer
    #:tf-listener #:start-tf-listener #:stop-tf-listener #:tf-listener-buffer
+   #:tf-listener-received #:tf-listener-bad
    #:tf-broadcaster #:make-tf-broadcaster #:broadcast-transforms
    ;; wrench
    #:wrench-subscriber #:start-wrench-subscriber #:stop-wrench-subscriber

@@ -159,7 +159,7 @@ node.  Runs until STOP returns true; starts and stops the node."
     (:wrench-topic :string nil) (:zeroing-service :string nil)
     (:zeroing ("normal" "hang" "absent") :normal)
     (:robot ("sim" "logging") :sim)
-    (:sensor ("ideal" "realistic") :ideal) (:sensor-rate :real 100d0)
+    (:sensor ("ideal" "realistic") :ideal) (:sensor-rate :real 50d0)
     (:scene :string nil)
     (:fake-wrench-hz :real 0d0)
     (:ft-driver :flag nil) (:in-topic :string "/sim/ft_raw")
@@ -192,7 +192,7 @@ sensor model, e.g. the logging robot)."
   (ecase (getf opts :robot)
     (:logging (make-instance 'assembly.platform:logging-robot))
     (:sim (let ((scene (getf opts :scene)))
-            (apply (if scene
+            (funcall (if scene
                        (lambda (&rest args) (apply #'make-scene-robot scene args))
                        (lambda (&rest args)
                          (apply #'uiop:symbol-call :assembly.sim :make-sim-robot
@@ -203,6 +203,8 @@ sensor model, e.g. the logging robot)."
 (defun sim-node-main (args)
   "Entry point of scripts/sim-node: parse ARGS (strings), run the node until
 SIGTERM/SIGINT, exit."
+  ;; Fewer nursery collections: GC pauses are the jitter of the topics.
+  (setf (sb-ext:bytes-consed-between-gcs) (* 256 1024 1024))
   (let* ((opts (parse-command-line args +sim-node-options+))
          (stop nil)
          (stop-fn (lambda () stop)))
