@@ -660,3 +660,33 @@ and after."
         (is (< 0.49d0 took 5d0) "the motion was stopped after ~,3F s" took)
         (is (< (assembly.transforms:x (origin-of (assembly.platform:measured-gripper-pose r)))
                0.65d0))))))
+
+(test robot.zeroing-leaves-a-compensated-reading
+  (with-sim-robot (r :sensor :realistic :belief nil :zero nil
+                     :gripper-pose (tool-at 0.5d0 0d0 0.3d0))
+    ;; untared, the fluent shows the hand's weight (about -7.8 N in z)
+    (assembly.platform:robot-sleep r 0.1d0)
+    (is (< (assembly.transforms:z (assembly.platform:wrench-force
+                                   (assembly.fluents:value assembly.platform:*wrench-state-fluent*)))
+           -7d0))
+    (is (eq :software (assembly.platform:zero-wrench-sensor r)))
+    (is (< (assembly.platform:force-magnitude
+            (assembly.fluents:value assembly.platform:*wrench-state-fluent*))
+           0.3d0)
+        "the fluent already holds a tared frame")))
+
+(test sim.grasp-reaches-by-the-bounding-box
+  ;; a long bar grasped 8 cm from its centre: near its surface, far from its origin
+  (with-sim (s :sensor :ideal
+               :scene (list (list :name :bar :type :bar :shape '(:box 0.3 0.02 0.02)
+                                  :pose (assembly.transforms:make-pose
+                                         (assembly.transforms:make-3d-vector 0.5d0 0d0 0.01d0)
+                                         (assembly.transforms:make-identity-rotation))))
+               :gripper-pose (tool-at 0.58d0 0d0 0.015d0))
+    (let ((relative (sim-grasp s :bar)))
+      (is (approx= -0.08d0 (assembly.transforms:x (origin-of relative)) 0.002d0))
+      (is (eq :bar (truth-object-name (sim-held s))))))
+  (with-sim (s :sensor :ideal
+               :scene (list (box-spec :cube 0.5d0 0d0 0.02d0 0.04d0))
+               :gripper-pose (tool-at 0.5d0 0d0 0.1d0))
+    (signals grasp-failed (sim-grasp s :cube) "6 cm above the cube")))

@@ -77,9 +77,18 @@ more than the breakaway load.  Stepping thread only."
             (slip 2 fz fmax 1d0)
             (slip 3 tx tmax 1d-2)))))))
 
+(defun %aabb-distance (point body)
+  "Metres from POINT to BODY's world bounding box (0 inside it)."
+  (multiple-value-bind (lo hi) (bullet:body-aabb body)
+    (flet ((gap (p a b) (max 0d0 (- a p) (- p b))))
+      (let ((dx (gap (tf:x point) (tf:x lo) (tf:x hi)))
+            (dy (gap (tf:y point) (tf:y lo) (tf:y hi)))
+            (dz (gap (tf:z point) (tf:z lo) (tf:z hi))))
+        (sqrt (+ (* dx dx) (* dy dy) (* dz dz)))))))
+
 (defun sim-grasp (sim name &key (tolerance 0.03d0))
-  "Grasp the object NAME: it must be (truly) within TOLERANCE metres of the
-tool origin.  The object is held at its true pose shifted by the scene's
+  "Grasp the object NAME: the tool origin (between the fingertips) must be
+within TOLERANCE metres of the object's true bounding box.  The object is held at its true pose shifted by the scene's
 grasp offset (tool frame): rigidly as part of the hand, or — with a
 GRASP-SLIP-FORCE — on a joint that slips under loads beyond it.  Returns
 the true pose of the object relative to the tool frame.  Signals
@@ -89,12 +98,15 @@ something is held already."
     (let* ((object (%truth-object sim name))
            (tool (actual-hand-tool-pose sim))
            (pose (true-object-pose sim name))
-           (d (tf:v-dist (tf:origin tool) (tf:origin pose))))
+           (d (if (truth-object-body object)
+                  (%aabb-distance (tf:origin tool) (truth-object-body object))
+                  0d0)))
       (when (sim-held sim)
         (error 'grasp-failed :motion :grasping :object name :reason "already holding an object"))
       (when (> d tolerance)
         (error 'grasp-failed :motion :grasping :object name
-                             :reason (format nil "it is ~,1F mm from the fingertips" (* 1000 d))))
+                             :reason (format nil "it is ~,1F mm from the fingertips (tolerance ~,1F mm)"
+                                             (* 1000 d) (* 1000 tolerance))))
       (let* ((offset (scene-errors-grasp-offset (sim-errors sim)))
              (to-tool (tf:pose->transform tool))
              (shifted (tf:transform-pose

@@ -151,8 +151,12 @@ which is also *ROBOT* and the active process module; its belief is
 of the compliant wrist settles in about 0.15 s).")
 
 (defmethod platform:zero-wrench-sensor ((robot sim-robot))
-  "Tare in software: hold still *ZEROING-SETTLE* s, then average 10 frames."
-  (sim-zero-sensor (sim-robot-sim robot) :frames 10 :settle *zeroing-settle*))
+  "Tare in software: hold still *ZEROING-SETTLE* s, average 10 frames, and
+wait for the next frame, so that the wrench fluent holds a compensated
+reading when this returns."
+  (let ((sim (sim-robot-sim robot)))
+    (prog1 (sim-zero-sensor sim :frames 10 :settle *zeroing-settle*)
+      (sim-idle sim (sensor-period (sim-sensor-config sim))))))
 
 (defmethod platform:robot-wrench-fluent ((robot sim-robot))
   (sim-robot-wrench-fluent robot))
