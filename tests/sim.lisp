@@ -690,3 +690,59 @@ and after."
                :scene (list (box-spec :cube 0.5d0 0d0 0.02d0 0.04d0))
                :gripper-pose (tool-at 0.5d0 0d0 0.1d0))
     (signals grasp-failed (sim-grasp s :cube) "6 cm above the cube")))
+
+(defun relative-pose (s name)
+  "The true pose of NAME in the (deflected) hand's tool frame."
+  (assembly.transforms:transform-pose
+   (assembly.transforms:transform-inv (actual-hand-tool-pose s)) (true-object-pose s name)))
+
+(test sim.realistic-grasp-slips-along-the-pads-not-across
+  ;; a held cube pushed sideways 2 cm into a wall (1500 N/m: 30 N > 15 N):
+  ;; along map y (the tool's y, along the finger pads) it slides in the
+  ;; hand; along map x (the closing axis) the fingers block it
+  (loop for (axis wall-x wall-y) in '((:y 0.5d0 0.1d0) (:x 0.6d0 0d0))
+        do (with-sim (s :sensor :realistic :seed 3
+                        :scene (list (box-spec :part 0.5d0 -0.1d0 0.2d0 0.04d0)
+                                     (box-spec :wall wall-x wall-y 0.2d0 0.1d0))
+                        :gripper-pose (tool-at 0.5d0 -0.1d0 0.2d0))
+             (sim-grasp s :part)
+             ;; the part's face touches the wall when its centre is 7 cm off
+             (let* ((start (if (eq axis :y) (tool-at 0.5d0 0.02d0 0.2d0) (tool-at 0.52d0 0d0 0.2d0)))
+                    (press (if (eq axis :y) (tool-at 0.5d0 0.05d0 0.2d0) (tool-at 0.55d0 0d0 0.2d0)))
+                    (before (relative-pose s :part)))
+               (sim-move-gripper s (list (tool-at 0.5d0 0d0 0.2d0) start))
+               (sim-idle s 0.3d0)
+               (setf before (relative-pose s :part))
+               (sim-move-gripper s (list press) :motion :pushing)
+               (sim-idle s 0.5d0)
+               (let ((moved (assembly.transforms:v-dist (origin-of before)
+                                                        (origin-of (relative-pose s :part)))))
+                 (if (eq axis :y)
+                     (is (> moved 0.003d0) "pushed along the pads, the part slid ~,4F m" moved)
+                     (is (< moved 0.002d0) "pushed along the closing axis, it slid ~,4F m" moved)))))))
+
+(test sim.realistic-grasp-turns-about-the-closing-axis
+  ;; a 20 cm bar along the pads, held at its middle; its +y end is pressed
+  ;; onto a table 1 cm past the first touch: the end's load (lever 0.1 m)
+  ;; exceeds the 0.3 N·m the grip holds and the bar turns, end up
+  (with-sim (s :sensor :realistic :seed 4
+               :scene (list (list :name :bar :type :bar :shape '(:box 0.02 0.2 0.02)
+                                  :pose (assembly.transforms:make-pose
+                                         (assembly.transforms:make-3d-vector 0.5d0 -0.3d0 0.3d0)
+                                         (assembly.transforms:make-identity-rotation)))
+                            (box-spec :table 0.5d0 0.2d0 0.05d0 0.1d0)) ; top at 0.1, y 0.15..0.25
+               :gripper-pose (tool-at 0.5d0 -0.3d0 0.3d0))
+    (sim-grasp s :bar)
+    ;; bar end (y + 0.1) over the table; its underside touches at tool z 0.11
+    (sim-move-gripper s (list (tool-at 0.5d0 0.1d0 0.3d0) (tool-at 0.5d0 0.1d0 0.12d0)))
+    (sim-idle s 0.3d0)
+    (let ((before (sim-grasp-slipped s)))
+      (sim-move-gripper s (list (tool-at 0.5d0 0.1d0 0.1d0)) :motion :pushing)
+      (sim-idle s 0.5d0)
+      (let* ((pose (true-object-pose s :bar))
+             (tip (assembly.transforms:transform-point pose (assembly.transforms:make-3d-vector 0 0.1 0)))
+             (tail (assembly.transforms:transform-point pose (assembly.transforms:make-3d-vector 0 -0.1 0))))
+        (is (> (- (sim-grasp-slipped s) before) 0.01d0) "slipped ~,4F" (- (sim-grasp-slipped s) before))
+        (is (> (- (assembly.transforms:z tip) (assembly.transforms:z tail)) 0.004d0)
+            "the pressed end went up: tip ~,4F tail ~,4F" (assembly.transforms:z tip)
+            (assembly.transforms:z tail))))))

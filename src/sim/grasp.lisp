@@ -75,7 +75,9 @@ more than the breakaway load.  Stepping thread only."
                          (bullet:set-spring-limit joint axis (aref state axis) (aref state axis)))))))
             (slip 1 fy fmax 1d0)
             (slip 2 fz fmax 1d0)
-            (slip 3 tx tmax 1d-2)))))))
+            ;; Bullet's 6-DOF spring measures this angle with the opposite
+            ;; sign (found by test: sim.realistic-grasp-turns-about-the-closing-axis)
+            (slip 3 (- tx) tmax 1d-2)))))))
 
 (defun %aabb-distance (point body)
   "Metres from POINT to BODY's world bounding box (0 inside it)."
