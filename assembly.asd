@@ -124,7 +124,8 @@
                (:file "scene")
                (:file "grasp")
                (:file "robot")
-               (:file "process-module")))
+               (:file "process-module")
+               (:file "readers")))
 
 (defsystem "assembly/plans"
   :description "Touch, push-adjust, classifiers, trajectories and the airplane."
