@@ -746,3 +746,25 @@ and after."
         (is (> (- (assembly.transforms:z tip) (assembly.transforms:z tail)) 0.004d0)
             "the pressed end went up: tip ~,4F tail ~,4F" (assembly.transforms:z tip)
             (assembly.transforms:z tail))))))
+
+(test sim.torque-is-about-the-sensor-origin
+  ;; a held cube pushed sideways (+y) against a wall: the wall's push acts
+  ;; at the cube's face centre, 0.1 m below the sensor origin, so in the
+  ;; (map-aligned) sensor frame Tx = 0.1 m × Fy and Ty, Tz stay near zero
+  (with-sim (s :sensor :ideal :seed 5
+               :scene (list (box-spec :part 0.5d0 -0.1d0 0.2d0 0.04d0)
+                            (box-spec :wall 0.5d0 0.1d0 0.2d0 0.1d0))   ; face at y 0.05
+               :gripper-pose (tool-at 0.5d0 -0.1d0 0.2d0))
+    (sim-grasp s :part)
+    (sim-move-gripper s (list (tool-at 0.5d0 0.025d0 0.2d0)))
+    (sim-zero-sensor s :frames 10 :settle 0.3d0)
+    (let ((get (sim-record-trace s)))
+      ;; the cube touches at tool y 0.03; 2 mm further
+      (sim-move-gripper s (list (tool-at 0.5d0 0.032d0 0.2d0)) :motion :pushing)
+      (sim-idle s 0.3d0)
+      (let ((w (cdr (car (last (funcall get))))))
+        (is (< (aref w 1) -20d0) "the wall pushes back along -y: Fy ~,3F" (aref w 1))
+        (is (approx= (* 0.1d0 (aref w 1)) (aref w 3) (abs (* 0.005d0 (aref w 1))))
+            "Tx ~,4F, 0.1 m × Fy = ~,4F" (aref w 3) (* 0.1d0 (aref w 1)))
+        (is (< (abs (aref w 4)) (* 0.05d0 (abs (aref w 3)))) "Ty ~,4F" (aref w 4))
+        (is (< (abs (aref w 5)) (* 0.05d0 (abs (aref w 3)))) "Tz ~,4F" (aref w 5))))))
