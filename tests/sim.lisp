@@ -768,3 +768,24 @@ and after."
             "Tx ~,4F, 0.1 m × Fy = ~,4F" (aref w 3) (* 0.1d0 (aref w 1)))
         (is (< (abs (aref w 4)) (* 0.05d0 (abs (aref w 3)))) "Ty ~,4F" (aref w 4))
         (is (< (abs (aref w 5)) (* 0.05d0 (abs (aref w 3)))) "Tz ~,4F" (aref w 5))))))
+
+(test sim.mesh-and-hull-objects-are-solid-where-their-surface-is
+  ;; a 1 m cube from an STL file (corner at its origin) and an equal hull:
+  ;; the fingertips meet their top face within a millimetre of it
+  (dolist (shape (list (list :mesh (namestring (asdf:system-relative-pathname
+                                                "assembly/core" "tests/data/meshes/cube-ascii.stl")))
+                       (list :hull '(0 0 0) '(1 0 0) '(0 1 0) '(1 1 0)
+                             '(0 0 1) '(1 0 1) '(0 1 1) '(1 1 1))))
+    (with-sim (s :sensor :ideal
+                 :scene (list (list :name :block :type :block :shape shape
+                                    :pose (assembly.transforms:make-pose
+                                           (assembly.transforms:make-3d-vector 0d0 -0.5d0 -1d0)
+                                           (assembly.transforms:make-identity-rotation))))
+                 :gripper-pose (tool-at 0.5d0 0d0 0.05d0))
+      (let ((get (sim-record-trace s)))
+        ;; a guard function: stop on the first frame over 3 N
+        (sim-move-gripper s (list (tool-at 0.5d0 0d0 -0.01d0)) :motion :pushing
+                          :guard (lambda () (let ((f (cdr (car (last (funcall get))))))
+                                              (and f (> (aref f 2) 3d0)))))
+        (is (approx= 0d0 (zc (actual-hand-tool-pose s)) 0.001d0)
+            "~S: the hand stopped at z = ~,5F" (first shape) (zc (actual-hand-tool-pose s)))))))

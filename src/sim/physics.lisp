@@ -28,8 +28,9 @@
 
 (defun phys-shape (world spec)
   "A Bullet shape in WORLD for the shape description SPEC (:box sx sy sz),
-(:sphere r), (:cylinder r h), (:capsule r h), (:hull points…) or (:compound
-(pose spec)…), sizes full lengths as in the belief layer.  Signals
+(:sphere r), (:cylinder r h), (:capsule r h), (:hull points…), (:compound
+(pose spec)…) or (:mesh path [:hull|:hacd]), sizes full lengths as in the
+belief layer.  Signals
 INVALID-ARGUMENT for other descriptions."
   (destructuring-bind (kind &rest a) spec
     (case kind
@@ -37,12 +38,15 @@ INVALID-ARGUMENT for other descriptions."
       (:sphere (bullet:make-sphere-shape world (first a)))
       (:cylinder (bullet:make-cylinder-shape world (first a) (second a)))
       (:capsule (bullet:make-capsule-shape world (first a) (second a)))
-      (:hull (bullet:make-convex-hull-shape world a))
+      ;; hulls grow outwards by their margin: keep it as small as the belief's
+      (:hull (bullet:make-convex-hull-shape world a :margin belief:*shape-margin*))
       (:compound (bullet:make-compound-shape
                   world (loop for (pose child) in a
                               collect (list pose (phys-shape world child)))))
+      (:mesh (values (bullet:make-mesh-shape world (first a) :as (or (second a) :hull)
+                                                         :margin belief:*shape-margin*)))
       (t (error 'invalid-argument :name 'shape :value spec
-                                  :expected "(:box …), (:sphere …), (:cylinder …), (:capsule …), (:hull …) or (:compound …)")))))
+                                  :expected "(:box …), (:sphere …), (:cylinder …), (:capsule …), (:hull …), (:compound …) or (:mesh …)")))))
 
 (defun phys-destroy-shape (shape)
   "Free SHAPE and, for a compound, the children it was built from (none of
