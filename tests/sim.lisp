@@ -635,7 +635,7 @@ and after."
         (is (<= 1d0 (wrench-sensor-silent-at failure) 1.016d0))
         (is (> (zc (assembly.platform:measured-gripper-pose r)) 0.1d0) "it stopped high up")))))
 
-(test robot.going-out-of-reach-changes-nothing
+(test robot.going-to-a-non-pose-changes-nothing
   (with-sim-robot (r :belief nil :gripper-pose (tool-at 0.5d0 0d0 0.3d0))
     (let ((before (assembly.platform:measured-gripper-pose r))
           (base (assembly.sim::sim-base-pose (sim-robot-sim r))))
