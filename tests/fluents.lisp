@@ -115,10 +115,10 @@
                               (loop
                                 (wait-for p)
                                 (incf wakes)
-                                (let ((v (value f)))
+                                (let* ((finished (value done)) (v (value f)))
                                   (when (< v last) (setf monotonic nil))
-                                  (setf last v))
-                                (when (value done) (return (list last wakes monotonic)))))))))
+                                  (setf last v)
+                                  (when finished (return (list last wakes monotonic))))))))))
       (loop for i from 1 to n do (setf (value f) i))
       (destructuring-bind (last wakes monotonic) (join waiter 20)
         (is (= n last))
@@ -126,14 +126,40 @@
         (is-true monotonic)))))
 
 (test fluents.derived-ping-pong-100k
-  ;; Two threads play ping-pong over derived fluents; each must see the
-  ;; newest value every time (no stale recomputation) and never hang.
+  ;; Two threads play ping-pong over derived fluents of sources both of them
+  ;; write; each must see the newest value every time (no stale
+  ;; recomputation) and never hang.
   (with-timeout-and-leak-check (40)
     (let* ((n 100000)
+           (ping (make-fluent :value 0)) (want-ping (make-fluent :value 0))
+           (pong (make-fluent :value 0)) (want-pong (make-fluent :value 0))
+           (ping-ready (fl>= ping want-ping))
+           (pong-ready (fl>= pong want-pong))
+           (ping+1 (fl+ ping 1))
+           (stale 0)
+           (other (spawn (lambda ()
+                           (loop for i from 1 to n
+                                 do (setf (value want-ping) i)
+                                    (wait-for ping-ready)
+                                    (unless (= (value ping+1) (1+ i)) (incf stale))
+                                    (setf (value pong) i))
+                           :done))))
+      (loop for i from 1 to n
+            do (setf (value want-pong) i)
+               (setf (value ping) i)
+               (wait-for pong-ready)
+               (unless (= (value pong) i) (incf stale)))
+      (is (eq :done (join other)))
+      (is (= 0 stale))
+      (is (= n (value pong))))))
+
+(test fluents.fresh-derived-per-round
+  ;; The CRAM idiom (wait-for (fl>= x i)) with a new derived fluent each round.
+  (with-timeout-and-leak-check (20)
+    (let* ((n 5000)
            (ping (make-fluent :value 0))
            (pong (make-fluent :value 0))
            (ping+1 (fl+ ping 1))
-           (pong+1 (fl+ pong 1))
            (stale 0)
            (other (spawn (lambda ()
                            (loop for i from 1 to n
@@ -143,11 +169,9 @@
                            :done))))
       (loop for i from 1 to n
             do (setf (value ping) i)
-               (wait-for (fl>= pong i))
-               (unless (= (value pong+1) (1+ i)) (incf stale)))
+               (wait-for (fl>= pong i)))
       (is (eq :done (join other)))
-      (is (= 0 stale))
-      (is (= n (value pong))))))
+      (is (= 0 stale)))))
 
 ;;; Pulses
 

@@ -129,6 +129,42 @@
                                 (bump cleanups))))))
       (is (= 1 (counter-n cleanups))))))
 
+(test pursue.cleanup-finishes-under-second-evaporation
+  ;; B0's cleanup is running (the inner PURSUE was won by B1) when the outer
+  ;; PURSUE, won by A1, evaporates A0 in the same thread: the second
+  ;; evaporation waits for the cleanup instead of cutting it short.
+  (with-timeout-and-leak-check (20)
+    (let ((completed (make-counter)))
+      (dotimes (round 20)
+        (let ((b0-started (make-fluent :value nil))
+              (in-cleanup (make-fluent :value nil)))
+          (is (eq :outer
+                  (pursue
+                    (pursue
+                      (unwind-protect (progn (setf (value b0-started) t)
+                                             (wait-for (never)))
+                        (setf (value in-cleanup) t)
+                        (sleep 0.02)
+                        (bump completed))
+                      (progn (wait-for b0-started) :inner))
+                    (progn (wait-for in-cleanup) :outer))))))
+      (is (= 20 (counter-n completed))))))
+
+(test pursue.signalling-cleanup-does-not-hang
+  (with-timeout-and-leak-check (10)
+    (let ((events '()) (lock (sb-thread:make-mutex)) (after (make-counter)))
+      (let ((*event-sinks* (list (lambda (e) (sb-thread:with-mutex (lock) (push e events))))))
+        (dotimes (i 10)
+          (let ((started (make-fluent :value nil)))
+            (is (eq :won (pursue (progn (wait-for started) :won)
+                                 (unwind-protect
+                                      (unwind-protect (progn (setf (value started) t)
+                                                             (wait-for (never)))
+                                        (error "cleanup broke"))
+                                   (bump after))))))))
+      (is (= 10 (counter-n after)) "outer cleanups still ran")
+      (is (find :cleanup-failure events :key #'second)))))
+
 (test pursue.stress-20k-cycles
   ;; Random winners (returning or failing) among branches that wait, sleep
   ;; or compute; every started body's cleanup runs exactly once.

@@ -41,14 +41,14 @@ required (WAIT-FOR, PULSE, PULSED, ...)."))
   ((callback-of :initarg :callback-of :initform nil
                 :reader fluent-recursive-update-callback-of))
   (:report (lambda (c s)
-             (format s "Cannot set or pulse fluent ~S from inside the update ~
-                        function of derived fluent ~S: functions of derived ~
-                        fluents run while the network is being updated and must ~
-                        not change fluents"
+             (format s "Cannot set, pulse or wait for fluent ~S from inside ~
+                        the update function of derived fluent ~S: functions of ~
+                        derived fluents run while the network is being updated ~
+                        and must neither change fluents nor block"
                      (fluent-error-fluent c) (fluent-recursive-update-callback-of c))))
-  (:documentation "A fluent was set or pulsed from inside the function of a
-derived fluent (one of the network's update callbacks).  Nothing was changed
-by the offending call."))
+  (:documentation "A fluent was set, pulsed or waited for from inside the
+function of a derived fluent (one of the network's update callbacks).
+Nothing was changed by the offending call."))
 
 (define-condition fluent-function-error (fluent-error)
   ((original :initarg :original :reader fluent-function-error-original))

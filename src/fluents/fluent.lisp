@@ -241,8 +241,11 @@ or return NIL once TIMEOUT seconds (a non-negative real; NIL waits forever)
 have passed — it never blocks past the timeout.  A change made before, during
 or after the call is seen (no lost wake-up).  Waiting uses no CPU, and an
 evaporating task blocked here unwinds at once.  Signals NOT-A-FLUENT and
-INVALID-TIMEOUT on bad input.  Any thread."
+INVALID-TIMEOUT on bad input, and FLUENT-RECURSIVE-UPDATE when called from
+a derived fluent's function.  Any thread."
   (%check-fluent fluent)
+  (when *in-callback*
+    (error 'fluent-recursive-update :fluent fluent :callback-of *in-callback*))
   (let ((deadline (%deadline timeout)))
     (or (and (eq (fluent-notifier fluent) fluent) (value fluent))
         (let ((first t))

@@ -91,7 +91,13 @@ ending decides it, and evaporate the tasks that lost."
       ;; Interrupts stay deferred until every child thread has been joined:
       ;; an evaporation of this thread itself takes effect right after.
       (sb-sys:without-interrupts
-        (unless normal (%evaporate-unfinished group))
+        (unless normal
+          (%evaporate-unfinished group)
+          (let ((inline (first tasks)))
+            (when (eq (task-status inline) :running)
+              ;; thrown out together with an enclosing task of this thread
+              (setf (task-active inline) nil
+                    (task-status inline) :evaporated))))
         (dolist (task (rest tasks))
           (let ((thread (task-thread task)))
             (when thread (sb-thread:join-thread thread :default nil))))))

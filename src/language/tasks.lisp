@@ -41,6 +41,8 @@ branch of a PURSUE/PAR, its parent's), with a name and a parent task."
   ;; T while the body runs and may be thrown out of; set and cleared only
   ;; by the task's own thread, with interrupts deferred
   (active nil)
+  ;; T while a throw out of this task is unwinding its body
+  (unwinding nil)
   (evaporate-requested nil))
 
 (setf (documentation 'task-name 'function) "The name of TASK (a list such as (PURSUE 1))."
@@ -106,37 +108,73 @@ state."
 
 (declaim (ftype function %task-finished))
 
+;;; Nesting.  One thread may run several tasks nested in each other (the
+;;; first branch of a PURSUE inside the first branch of another PURSUE).
+;;; *TASK-STACK* lists them, innermost first.  Throwing a task out also
+;;; deactivates the tasks nested inside it.  While one of them is unwinding
+;;; (its cleanups running), a further evaporation is deferred — it would
+;;; cut a cleanup form short — and taken when the throw has landed.
+
+(defvar *task-stack* '()
+  "The tasks the current thread is running, innermost first.")
+
+(defun %throw-out (task stack reason)
+  "Deactivate TASK and the tasks of STACK nested inside it; throw to TASK."
+  (loop for x in stack
+        do (setf (task-active x) nil)
+        until (eq x task))
+  (setf (task-active task) nil
+        (task-unwinding task) t)
+  (throw task reason))
+
+(defun %unwinding-p (stack)
+  (some #'task-unwinding stack))
+
 (defun %evaporation-interrupt (task)
   "Runs in TASK's thread, from INTERRUPT-THREAD."
-  (when (task-active task)
-    (setf (task-active task) nil)
-    (throw task :evaporated)))
+  (let ((stack *task-stack*))
+    (when (and (task-active task)
+               (member task stack :test #'eq)
+               (not (%unwinding-p stack)))
+      (%throw-out task stack :evaporated))))
+
+(defun %take-deferred-evaporation ()
+  "After a throw landed: evaporate the outermost enclosing task of this
+thread whose evaporation was requested meanwhile."
+  (let* ((stack *task-stack*)
+         (outer (find-if (lambda (x) (and (task-active x) (task-evaporate-requested x)))
+                         (reverse stack))))
+    (when outer
+      (%throw-out outer stack :evaporated))))
 
 (defun %fail-task (task condition)
   "Handler for every serious condition that escapes TASK's body."
   (sb-sys:without-interrupts
-    (cond ((task-active task)
-           (setf (task-active task) nil
-                 (task-failure task) condition)
-           (throw task :failed))
-          (t
-           ;; A cleanup form signalled while the task was already unwinding.
-           (let ((c (make-condition 'cleanup-failure :condition condition :task task)))
-             (%emit :cleanup-failure :task (task-name task)
-                    :condition (type-of condition)
-                    :message (%condition-message condition))
-             (when *log-stream*
-               (ignore-errors (format *log-stream* "~&[warn] ~A~%" c))))
-           (throw task :failed)))))
+    (let ((stack *task-stack*))
+      (if (and (task-active task) (not (%unwinding-p stack)))
+          (progn
+            (setf (task-failure task) condition)
+            (%throw-out task stack :failed))
+          ;; A cleanup form signalled while the thread was unwinding: note it
+          ;; and continue the unwinding that was in progress.
+          (let ((c (make-condition 'cleanup-failure :condition condition :task task)))
+            (%emit :cleanup-failure :task (task-name task)
+                   :condition (type-of condition)
+                   :message (%condition-message condition))
+            (when *log-stream*
+              (ignore-errors (format *log-stream* "~&[warn] ~A~%" c)))
+            (throw (or (find-if #'task-unwinding stack) task) :failed))))))
 
 (defun %run-task (task thunk)
   "Run THUNK as TASK's body in the calling thread, record how it ended and
 tell TASK's group.  Returns normally unless a non-local exit other than an
-evaporation or a failure leaves THUNK."
+evaporation or a failure leaves THUNK (or an enclosing task of this thread
+is evaporated meanwhile)."
   (let ((group (task-group task))
         (result nil)
         (succeeded nil)
-        (*current-task* task))
+        (*current-task* task)
+        (*task-stack* (cons task *task-stack*)))
     (catch task
       (sb-sys:without-interrupts
         (let ((go-p nil))
@@ -157,7 +195,8 @@ evaporation or a failure leaves THUNK."
                   succeeded t
                   (task-active task) nil)))))
     (sb-sys:without-interrupts
-      (setf (task-active task) nil)
+      (setf (task-active task) nil
+            (task-unwinding task) nil)
       (cond (succeeded (setf (task-result task) result
                              (task-status task) :succeeded))
             ((task-failure task) (setf (task-status task) :failed))
@@ -167,7 +206,8 @@ evaporation or a failure leaves THUNK."
         (%emit :failure :task (task-name task)
                :condition (type-of (task-failure task))
                :message (%condition-message (task-failure task))))
-      (%task-finished task))))
+      (%task-finished task)
+      (%take-deferred-evaporation))))
 
 (defun %request-evaporation (task)
   "Ask TASK to evaporate: it will not start, or it is thrown out of its body."
