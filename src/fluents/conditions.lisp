@@ -71,3 +71,14 @@ other dependents were updated normally."))
                      (fluent-inactive-fluent c) (fluent-inactive-within c))))
   (:documentation "Signalled by FL-GATE when a fluent (typically a sensor
 fluent) has not been pulsed within the allowed time.  A PLAN-FAILURE."))
+
+(setf (documentation 'fluent-error-fluent 'function)
+      "The fluent a FLUENT-ERROR is about (or NIL)."
+      (documentation 'fluent-recursive-update-callback-of 'function)
+      "The derived fluent whose function made the refused call."
+      (documentation 'fluent-function-error-original 'function)
+      "The condition the derived fluent's function signalled."
+      (documentation 'fluent-inactive-fluent 'function)
+      "The fluent FL-GATE found inactive."
+      (documentation 'fluent-inactive-within 'function)
+      "The window, in seconds, in which FL-GATE expected a pulse.")

@@ -42,3 +42,12 @@ establishes it."))
   (:documentation "Describes a condition signalled by a cleanup form while an
 evaporated or failed task unwound.  Not signalled: it is emitted as a
 :cleanup-failure event and logged, and the task finishes unwinding."))
+
+(setf (documentation 'composite-failure-failures 'function)
+      "The plan failures of the alternatives, in the order of the forms."
+      (documentation 'timeout-failure-seconds 'function)
+      "The timeout, in seconds, that WITH-TIMEOUT was given."
+      (documentation 'cleanup-failure-condition 'function)
+      "The condition a cleanup form signalled while its task unwound."
+      (documentation 'cleanup-failure-task 'function)
+      "The task that was unwinding.")
