@@ -154,7 +154,8 @@ thread and the calling thread."
       (format t "~&~40A ~14A ~A~%" "figure" "value" "target")
       (loop for (key value) on results by #'cddr
             do (let ((target (find key targets :key #'first)))
-                 (format t "~40A ~14,2F ~@[~A~]~%" (string-downcase key) value
+                 (format t "~40A ~14,vF ~@[~A~]~%" (string-downcase key)
+                         (if (< (abs value) 1) 6 2) value
                          (and target
                               (format nil "~A ~A ~A" (second target) (third target)
                                       (if (funcall (if (eq (second target) '<=) #'<= #'>=)
