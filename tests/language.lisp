@@ -20,6 +20,18 @@
 
 (defmacro bump (counter) `(sb-ext:atomic-incf (counter-n ,counter)))
 
+(defmacro guarded ((entered cleaned) &body body)
+  "BODY under an UNWIND-PROTECT whose cleanup counts into CLEANED; ENTERED
+counts the protected bodies entered.  The entry is counted with interrupts
+deferred, so an evaporation landing just before or after it cannot skew the
+books: CLEANED = ENTERED exactly when every entered cleanup ran once."
+  (let ((in (gensym "IN")))
+    `(let ((,in nil))
+       (unwind-protect
+            (progn (sb-sys:without-interrupts (bump ,entered) (setf ,in t))
+                   ,@body)
+         (when ,in (bump ,cleaned))))))
+
 (defun never () (make-fluent :name 'never :value nil))
 
 (defun busy-forever ()
@@ -44,13 +56,11 @@
   (with-timeout-and-leak-check (20)
     (let ((cleanups (make-counter)) (bodies (make-counter)))
       (flet ((loser (kind)
-               (bump bodies)
-               (unwind-protect
-                    (ecase kind
-                      (:wait (wait-for (never) :timeout 30))
-                      (:sleep (sleep 30))
-                      (:busy (busy-forever)))
-                 (bump cleanups))))
+               (guarded (bodies cleanups)
+                 (ecase kind
+                   (:wait (wait-for (never) :timeout 30))
+                   (:sleep (sleep 30))
+                   (:busy (busy-forever))))))
         (dolist (kind '(:wait :sleep :busy))
           (let ((t0 (monotonic-seconds)))
             (is (eq :won (pursue (loser kind) (progn (sleep 0.01) :won))))
@@ -101,8 +111,7 @@
   (with-timeout-and-leak-check (20)
     (let ((cleanups (make-counter)) (bodies (make-counter)))
       (flet ((guarded (thunk)
-               (bump bodies)
-               (unwind-protect (funcall thunk) (bump cleanups))))
+               (guarded (bodies cleanups) (funcall thunk))))
         (dotimes (round 50)
           (let ((result
                   (pursue
@@ -150,6 +159,21 @@
                     (progn (wait-for in-cleanup) :outer))))))
       (is (= 20 (counter-n completed))))))
 
+(test pursue.without-evaporation-protects-normal-exit-cleanup
+  ;; The loser's body has returned and its cleanup is running when it is
+  ;; evaporated: WITHOUT-EVAPORATION lets the cleanup finish first.
+  (with-timeout-and-leak-check (10)
+    (let ((done (make-counter)))
+      (dotimes (round 10)
+        (let ((in-cleanup (make-fluent :value nil)))
+          (is (eq :won (pursue (progn (wait-for in-cleanup) :won)
+                               (unwind-protect :loser
+                                 (without-evaporation
+                                   (setf (value in-cleanup) t)
+                                   (sleep 0.02)
+                                   (bump done))))))))
+      (is (= 10 (counter-n done))))))
+
 (test pursue.signalling-cleanup-does-not-hang
   (with-timeout-and-leak-check (10)
     (let ((events '()) (lock (sb-thread:make-mutex)) (after (make-counter)))
@@ -178,15 +202,13 @@
                (fails (zerop (random 3 random)))
                (kinds (loop repeat n collect (random 3 random))))
           (flet ((branch (i)
-                   (bump started)
-                   (unwind-protect
-                        (if (= i winner)
-                            (if fails (fail 'test-failure :tag i) i)
-                            (ecase (nth i kinds)
-                              (0 (wait-for (never)))
-                              (1 (sleep 10))
-                              (2 (busy-forever))))
-                     (bump cleaned))))
+                   (guarded (started cleaned)
+                     (if (= i winner)
+                         (if fails (fail 'test-failure :tag i) i)
+                         (ecase (nth i kinds)
+                           (0 (wait-for (never)))
+                           (1 (sleep 10))
+                           (2 (busy-forever)))))))
             (handler-case
                 (let ((r (ecase n
                            (2 (pursue (branch 0) (branch 1)))

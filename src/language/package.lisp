@@ -12,6 +12,7 @@
    ;; tasks
    #:task #:task-p #:current-task #:task-name #:task-parent #:task-thread
    #:task-status #:top-level #:define-task-variable #:task-variables
+   #:without-evaporation
    ;; concurrency
    #:pursue #:par #:try-all #:try-in-order #:with-timeout
    ;; failures

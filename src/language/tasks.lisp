@@ -219,6 +219,16 @@ is evaporated meanwhile)."
           (sb-thread:interrupt-thread thread (lambda () (%evaporation-interrupt task)))
         (sb-thread:interrupt-thread-error () nil)))))
 
+(defmacro without-evaporation (&body body)
+  "Evaluate BODY with evaporation of the current task deferred until BODY
+is done (SB-SYS:WITHOUT-INTERRUPTS).  An evaporation cuts short the
+cleanup form of an UNWIND-PROTECT that is running because its protected
+form returned normally (the library only protects cleanups that run during
+an unwinding); wrap such cleanups that must finish — stopping the robot,
+releasing a device — and foreign calls that must not be abandoned in this.
+BODY must not block for long: a WAIT-FOR inside cannot be evaporated."
+  `(sb-sys:without-interrupts ,@body))
+
 ;;; Threads.
 
 (defvar *thread-names*
