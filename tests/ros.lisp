@@ -117,7 +117,7 @@
 
 (defun %config (&rest overrides)
   (apply #'make-ros-config :master-uri (%uri) :node-name "assembly_test"
-         :sensor-period 0.02d0 overrides))
+         :sensor-period 0.01d0 overrides))
 
 (defun %poll-until (fn timeout)
   "Poll FN (a cross-process condition: nothing to synchronise on) until true

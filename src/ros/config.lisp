@@ -13,7 +13,8 @@
     :zeroing-timeout 1.0d0          ; s until the software fallback
     :max-wrench-age 0.1d0           ; s; older readings are dropped
     :sensor-period 0.01d0           ; s between wrench readings (100 Hz)
-    :gate-periods 2                 ; silent periods before a guarded motion fails
+    :gate-periods 2                 ; a lost publisher fails a guarded motion within this
+    :silence-slack 0.1d0            ; s added to the gate for a connected but silent sensor
     :map-frame "map"
     :tool-frame "tool_frame"        ; between the fingertips, z out of the gripper
     :sensor-frame "ft_sensor"

@@ -101,6 +101,26 @@ garbage when roslisp gives up."
       (error 'subscription-failed :topic topic))
     s))
 
+(defun %connection-parts (conn)
+  "The socket and the stream of the roslisp PUBLISHER-CONNECTION CONN (roslisp
+stores them in each other's slots; accept either order)."
+  (let ((a (roslisp::publisher-socket conn)) (b (roslisp::publisher-stream conn)))
+    (if (typep a 'sb-bsd-sockets:socket) (values a b) (values b a))))
+
+(defun %connection-open-p (conn)
+  "True while the publisher connection CONN's socket is open (roslisp's
+reader thread closes it when the publisher goes away)."
+  (multiple-value-bind (socket stream) (%connection-parts conn)
+    (and (typep socket 'sb-bsd-sockets:socket)
+         (sb-bsd-sockets:socket-open-p socket)
+         (or (not (streamp stream)) (open-stream-p stream)))))
+
+(defun %close-connection (conn)
+  (multiple-value-bind (socket stream) (%connection-parts conn)
+    (when (streamp stream) (ignore-errors (close stream :abort t)))
+    (when (typep socket 'sb-bsd-sockets:socket)
+      (ignore-errors (sb-bsd-sockets:socket-close socket)))))
+
 (defun %unsubscribe (subscriber)
   "ROSLISP:UNSUBSCRIBE SUBSCRIBER, and when that was the topic's last
 callback, also end the topic's callback thread (roslisp leaves it waiting
@@ -110,9 +130,9 @@ on its queue forever).  Blocks until that thread is gone."
            (sub (gethash topic roslisp::*subscriptions*)))
       (ignore-errors (roslisp:unsubscribe subscriber))
       (when (and sub (null (gethash topic roslisp::*subscriptions*)))
-        ;; Close the connections to publishers, which ends their reader threads.
-        (dolist (conn (roslisp::publisher-connections sub))
-          (ignore-errors (sb-bsd-sockets:socket-close (roslisp::publisher-socket conn))))
+        ;; The connections to publishers stay open (closing a socket under
+        ;; roslisp's reader thread can hang it); each reader thread ends with
+        ;; its publisher.  Their messages go to the orphaned queue.
         (let ((th (roslisp::topic-thread sub)))
           (when (and th (bt:thread-alive-p th))
             (ignore-errors (sb-thread:terminate-thread th))

@@ -48,7 +48,8 @@ section assembly.ros.")
    ;; wrench
    #:wrench-subscriber #:start-wrench-subscriber #:stop-wrench-subscriber
    #:wrench-received #:wrench-dropped-stale #:wrench-dropped-non-finite
-   #:wrench-last-arrival #:wrench-raw #:wrench-latencies
+   #:wrench-last-arrival #:wrench-raw #:wrench-latencies #:wrench-publisher-connected-p
+   #:wrench-subscriber-topic #:wrench-subscriber-fluent
    ;; zeroing
    #:zero-over-ros
    ;; markers

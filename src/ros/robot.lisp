@@ -44,20 +44,32 @@ Returns a ROS-ROBOT."
   (let ((c (ros-robot-config robot)))
     (* (config-value c :gate-periods) (config-value c :sensor-period))))
 
+(defun %silence-limit (robot)
+  (+ (%gate-time robot) (config-value (ros-robot-config robot) :silence-slack)))
+
 (defun %watchdog (robot guarded)
   "A watchdog for SEND-MOTION-GOAL: fail when the master is gone, and for a
-GUARDED motion when the wrench fluent was silent for the gate time."
-  (let ((gate (%gate-time robot))
-        (fluent (wrench-subscriber-fluent (ros-robot-wrench robot))))
+GUARDED motion when the wrench publisher's connection closed (a dead
+driver: noticed within a check period) or the wrench fluent was silent for
+the gate time plus the slack allowed for delivery jitter (a live driver
+with a dead sensor)."
+  (let* ((sub (ros-robot-wrench robot))
+         (limit (%silence-limit robot))
+         (fluent (wrench-subscriber-fluent sub))
+         (was-connected (and guarded (wrench-publisher-connected-p sub))))
     (lambda ()
       (unless (value *master-connected-fluent*)
         (error 'ros-connection-lost :what "the ROS master stopped answering"))
       (when guarded
         (let ((age (assembly.fluents:fluent-last-pulse-age fluent)))
-          (when (or (null age) (> age gate))
-            (error 'wrench-stream-lost :what (wrench-subscriber-topic (ros-robot-wrench robot))
-                                       :silence (or age gate) :fluent fluent :within gate))
-          (- gate age))))))
+          (when (and was-connected (not (wrench-publisher-connected-p sub)))
+            (error 'wrench-stream-lost
+                   :what (format nil "the publisher of ~A disconnected" (wrench-subscriber-topic sub))
+                   :silence (or age 0d0) :fluent fluent :within (%gate-time robot)))
+          (when (or (null age) (> age limit))
+            (error 'wrench-stream-lost :what (format nil "nothing on ~A" (wrench-subscriber-topic sub))
+                                       :silence (or age limit) :fluent fluent :within limit))
+          nil)))))
 
 (defun %prop (motion key)
   (assembly.designators:desig-prop-value motion key))
@@ -80,8 +92,9 @@ GUARDED motion when the wrench fluent was silent for the gate time."
 (defmethod assembly.designators:pm-execute ((robot ros-robot) motion)
   "Send MOTION to the driver and block until it is done.  Pushing motions
 are gated on the wrench stream: FL-GATE before, and the motion is cancelled
-and WRENCH-STREAM-LOST (a FLUENT-INACTIVE) signalled when no reading came
-for GATE-PERIODS sensor periods.  Any motion fails with ROS-CONNECTION-LOST
+and WRENCH-STREAM-LOST (a FLUENT-INACTIVE) signalled when the publisher's
+connection closes (within GATE-PERIODS sensor periods) or no reading came
+for GATE-PERIODS sensor periods plus SILENCE-SLACK.  Any motion fails with ROS-CONNECTION-LOST
 when the master goes away.  Evaporating the calling task cancels the goal
 (the driver stops where it is).  Returns the detected pose for :DETECTING,
 else MOTION."
@@ -89,14 +102,17 @@ else MOTION."
          (goal (motion->goal motion :frame (config-value config :map-frame)))
          (guarded (eq (motion-goal-motion goal) :pushing))
          (fluent (wrench-subscriber-fluent (ros-robot-wrench robot))))
-    (when guarded (assembly.fluents:fl-gate fluent :within (max 0.05d0 (%gate-time robot))))
+    (when guarded (assembly.fluents:fl-gate fluent :within (%silence-limit robot)))
     (when (motion-goal-poses goal)
       (ignore-errors (publish-goal-poses (%ros-markers robot) (motion-goal-poses goal)))
       (setf (%commanded robot) (car (last (motion-goal-poses goal)))))
     (let ((result (send-motion-goal (%ros-client robot) goal
                                     :timeout (config-value config :motion-timeout)
                                     :watchdog (%watchdog robot guarded)
-                                    :check-period (if guarded (%gate-time robot) 0.05d0))))
+                                    ;; polls a local socket flag: cheap
+                                    :check-period (if guarded
+                                                      (min 0.005d0 (/ (%gate-time robot) 4))
+                                                      0.05d0))))
       (setf (%held robot) (motion-result-held result))
       (if (eq (motion-goal-motion goal) :detecting)
           (motion-result-detected-pose result)

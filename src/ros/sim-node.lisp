@@ -159,7 +159,7 @@ node.  Runs until STOP returns true; starts and stops the node."
     (:wrench-topic :string nil) (:zeroing-service :string nil)
     (:zeroing ("normal" "hang" "absent") :normal)
     (:robot ("sim" "logging") :sim)
-    (:sensor ("ideal" "realistic") :ideal) (:sensor-rate :real 50d0)
+    (:sensor ("ideal" "realistic") :ideal) (:sensor-rate :real 100d0)
     (:scene :string nil)
     (:fake-wrench-hz :real 0d0)
     (:ft-driver :flag nil) (:in-topic :string "/sim/ft_raw")

@@ -85,3 +85,12 @@ value, the header seqs of those readings."
   (let ((n (%latency-count sub)))
     (values (subseq (or (%latencies sub) #()) 0 n)
             (subseq (or (%seqs sub) #()) 0 n))))
+
+(defun wrench-publisher-connected-p (sub)
+  "True while at least one publisher connection of SUB's topic is open.
+When a publisher process dies its TCP connection closes at once and
+roslisp's reader thread closes the socket, so this turns false within
+milliseconds — long before a silence timeout would."
+  (let ((s (gethash (roslisp::fully-qualified-name (wrench-subscriber-topic sub))
+                    roslisp::*subscriptions*)))
+    (and s (some #'%connection-open-p (roslisp::publisher-connections s)) t)))
