@@ -62,6 +62,8 @@
    ;; pedestal (2 mm per side), a deck above, the wing pin 40 mm ahead.
    :features ((:socket (0 0 0) 0.02 0.004 0.03)
               (:block (0.03 0 0.03) (0.16 0.03 0.008))
+              (:block (-0.032 0 0.01) (0.036 0.03 0.02))
+              (:block (0.062 0 0.01) (0.096 0.03 0.02))
               (:pin (0.04 0 0.038) 0.004 0.0055))
    :grasp (:xyz (0.0 0 0.038) :rpy (3.141592653589793 0 0))
    :pose (:xyz (-0.15 0.15 0.02) :rpy (0 0 1.5707963267948966)))
@@ -78,16 +80,26 @@
    ;; origin) and a top pin for the upper-body
    :features ((:socket (0 0 0) 0.012 0.004 0.016)
               (:block (-0.03 0 0.016) (0.12 0.036 0.008))
+              ;; a closed underside round the socket: off the pin, the part
+              ;; rests on the pin's top instead of sitting flat
+              (:block (-0.05 0 0.004) (0.08 0.036 0.012))
+              (:block (0.02 0 0.004) (0.02 0.036 0.012))
+              (:block (0 0.014 0.004) (0.02 0.008 0.012))
+              (:block (0 -0.014 0.004) (0.02 0.008 0.012))
               (:pin (-0.03 0 0.024) 0.004 0.016))
-   :grasp (:xyz (-0.03 0.0 0.024) :rpy (3.141592653589793 0 0))
+   :grasp (:xyz (0.0 0.0 0.024) :rpy (3.141592653589793 0 0))
    :pose (:xyz (-0.15 -0.18 0.02) :rpy (0 0 3.141592653589793)))
   (:name :upper-body :type :upper-body :holder :upper-holder
    ;; a cap with a socket over the underbody pin (frame origin) and a 12 mm
    ;; bolt hole through its rear block, 45 mm behind
    :features ((:socket (0 0 0) 0.012 0.004 0.02)
               (:block (0.01 0 0.02) (0.09 0.036 0.008))
+              (:block (0.0325 0 0.006) (0.045 0.036 0.014))
+              (:block (-0.02 0 0.006) (0.02 0.036 0.014))
+              (:block (0 0.014 0.006) (0.02 0.008 0.014))
+              (:block (0 -0.014 0.006) (0.02 0.008 0.014))
               (:plate-with-hole (-0.045 0 0) (0.03 0.036 0.028) 0.012 (0 0)))
-   :grasp (:xyz (0.01 0 0.028) :rpy (3.141592653589793 0 0))
+   :grasp (:xyz (0.0 0 0.028) :rpy (3.141592653589793 0 0))
    :pose (:xyz (0.05 -0.18 0.02) :rpy (0 0 3.141592653589793)))
   (:name :bolt :type :bolt :holder :vertical-holder
    :mesh "data/ycb/072-c_toy_airplane.stl"

@@ -267,3 +267,49 @@ current gripper offset to an estimate.  Returns the number of contacts."
  :holders ((:name :h :shape (:box 1 1 1) :pose (:xyz (0 0 0) :rpy (0 0 0.3)))))" o))
     (fiveam:signals bad-scene (load-scene path))
     (fiveam:signals bad-scene (load-scene "no/such/file.sexp"))))
+
+;;; Short runs on the simulated robot (the stopgap adapter over assembly.sim)
+
+(fiveam:test touch.corrects-believed-pose
+  "One exact touch from +x moves the holder's believed x onto the truth
+(ideal sensor, the holder truly 19 mm further than believed)."
+  (with-timeout-and-leak-check (60)
+    (let ((result (touch-trial :scenario :holder-bare :method :exact :sensor :ideal :seed 3
+                               :offset '(0.019d0 . -0.009d0))))
+      (fiveam:is (approx= 19d0 (abs (getf result :before-x-mm)) 1d-6))
+      (fiveam:is (< (abs (getf result :error-x-mm)) 0.5d0))
+      (fiveam:is (< (abs (getf result :error-y-mm)) 0.5d0))
+      (fiveam:is (null (getf result :missed))))))
+
+(fiveam:test touch.both-sides-cancel-realistic-bias
+  "With the realistic sensor one-sided touches stop late (low-pass, compliant
+wrist); the mean of opposite touches is closer to the truth."
+  (with-timeout-and-leak-check (60)
+    (let ((one (touch-trial :scenario :holder-bare :method :exact :sensor :realistic :seed 5
+                            :offset '(0.022d0 . 0.012d0)))
+          (both (touch-trial :scenario :holder-bare :method :exact-both-sides :sensor :realistic
+                             :seed 5 :offset '(0.022d0 . 0.012d0))))
+      (fiveam:is (null (getf both :missed)))
+      (fiveam:is (< (abs (getf both :error-x-mm)) (abs (getf one :error-x-mm))))
+      (fiveam:is (< (abs (getf both :error-x-mm)) 0.5d0)))))
+
+(fiveam:test touch.missed-object-propagates
+  "A touch whose trajectory ends before the object signals OBJECT-MISSED."
+  (with-timeout-and-leak-check (60)
+    (let ((rig (assembly.plans::%touch-rig :holder-bare '(0.09d0 . 0d0))))
+      (with-trial-world (robot belief rig :sensor :ideal :seed 1)
+        (fiveam:signals object-missed
+          (touch :horizontal-holder :+x :height 0.03d0))))))
+
+(fiveam:test push-adjust.seats-the-chassis
+  "The thesis method seats a box-scale hollow box offset 0.45 m, and the CoP
+method seats the chassis on its holder offset 6 mm (truth-checked)."
+  (with-timeout-and-leak-check (60)
+    (let ((thesis (push-adjust-trial :scale :thesis :method :thesis :sensor :ideal :seed 2
+                                     :offset '(0.35d0 . -0.28d0))))
+      (fiveam:is (getf thesis :success))
+      (fiveam:is (> (getf thesis :pushes) 3)))
+    (let ((cop (push-adjust-trial :scale :airplane :method :cop :sensor :ideal :seed 2
+                                  :offset '(-0.006d0 . 0.002d0))))
+      (fiveam:is (getf cop :success))
+      (fiveam:is (< (getf cop :xy-error-mm) 3d0)))))

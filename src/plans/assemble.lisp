@@ -45,8 +45,10 @@ PUSH-RESULT (or NIL when push-adjust failed)."
     (let ((result (handler-case
                       (push-adjust (make-linear-trajectory start goal-tool :count 10)
                                    :method method :contact-sign (getf step :contact-sign)
-                                   :search-radius 0.03d0 :seat-tolerance 0.001d0
-                                   :step 0.002d0 :random-state random-state :robot robot)
+                                   :search-radius 0.03d0 :seat-tolerance *seat-tolerance*
+                                   :step 0.002d0 :random-state random-state :robot robot
+                                   :reference (let ((d (v- (origin goal-part) (origin goal-tool))))
+                                                (cons (x d) (y d))))
                     (plan-failure (e)
                       (emit-event :step-failed :step (getf step :name) :reason (princ-to-string e))
                       nil))))
@@ -100,7 +102,8 @@ with push-adjust METHOD.  Returns a list of plists per step: :STEP :SUCCESS
                         (part (%true-pose robot (getf step :held)))
                         (goal (step-goal-pose step (%true-pose robot (getf step :target))))
                         (d (v- (origin part) (origin goal)))
-                        (xy (sqrt (+ (expt (x d) 2) (expt (y d) 2)))))
+                        ;; square sockets and holes: the larger axis error
+                        (xy (max (abs (x d)) (abs (y d)))))
                    (push (list :step (getf step :name)
                                :success (and result (push-result-success result)
                                              (<= xy (+ (getf step :clearance) 1d-3))

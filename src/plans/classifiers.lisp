@@ -93,6 +93,20 @@ negative, so that a downward push always reads FZ > 0)."
       (make-task-wrench :fx (* s fx) :fy (* s fy) :fz (* s fz)
                         :tx (* s tx) :ty (* s ty) :tz (* s tz)))))
 
+(defun task-wrench-about (task-wrench rx ry)
+  "TASK-WRENCH with its torques taken about the point (RX RY 0) relative to
+the sensor instead of the sensor origin: T' = T − r × F.  Use the point
+where the contact should be when the gripper is on target (a part grasped
+off its socket), so that classifiers and the centre of pressure read
+offsets from there."
+  (let* ((fx (task-wrench-fx task-wrench)) (fy (task-wrench-fy task-wrench))
+         (fz (task-wrench-fz task-wrench))
+         (rx (ensure-double rx)) (ry (ensure-double ry)))
+    (make-task-wrench :fx fx :fy fy :fz fz
+                      :tx (- (task-wrench-tx task-wrench) (* ry fz))
+                      :ty (+ (task-wrench-ty task-wrench) (* rx fz))
+                      :tz (- (task-wrench-tz task-wrench) (- (* rx fy) (* ry fx))))))
+
 (defun average-task-wrenches (wrenches)
   "The component-wise mean of the non-empty list of TASK-WRENCHes WRENCHES."
   (let ((n (float (length wrenches) 1d0)))

@@ -23,37 +23,42 @@ per axis.  Not thread-safe."
   (gain 1d0 :type double-float)
   (min-share 0.3d0 :type double-float)
   (min-width 0d0 :type double-float)
+  (sign-x 0 :type fixnum) (sign-y 0 :type fixnum)       ; last needed direction
+  (bisect-x nil) (bisect-y nil)                         ; a flip was seen
   (steps 0 :type fixnum))
 
 (defun make-cop-search (&key (radius 0.04d0) (gain 1d0) (min-share 0.3d0) min-width)
   "A search over corrections within RADIUS metres of the start on each axis.
 GAIN scales the centre-of-pressure proposal; an axis whose share of the
 estimate is below MIN-SHARE is left alone (that side did not touch).  When an
-axis' interval shrinks below MIN-WIDTH (default RADIUS/50) — a misread
+axis' interval shrinks below MIN-WIDTH (default RADIUS/20) — a misread
 contact excluded the truth — it is reopened around the current correction."
   (let ((r (check-finite radius 'radius 'make-cop-search)))
     (unless (plusp r)
       (error 'invalid-argument :name 'radius :value radius :expected "a positive distance"))
     (%make-cop-search :lo-x (- r) :hi-x r :lo-y (- r) :hi-y r :radius r
                       :gain (check-finite gain 'gain) :min-share (ensure-double min-share)
-                      :min-width (ensure-double (or min-width (/ r 50))))))
+                      :min-width (ensure-double (or min-width (/ r 20))))))
 
 (defun cop-search-correction (search)
   "The current correction of SEARCH: two values UX UY (metres)."
   (values (cop-search-ux search) (cop-search-uy search)))
 
-(defun %axis-step (u lo hi e gain min-width radius)
+(defun %axis-step (u lo hi e gain min-width radius bisect)
   "One axis: U the current correction, [LO, HI] the bracket, E the estimated
-gripper offset on this axis.  Returns new U, LO, HI."
+gripper offset on this axis, BISECT true once the estimates on this axis
+have flipped sign (the rim regime: sizes say nothing, halve the bracket).
+Returns new U, LO, HI."
   (let ((needed-up (minusp e)))         ; gripper off to -: correct towards +
     (if needed-up (setf lo (max lo u)) (setf hi (min hi u)))
     (when (< (- hi lo) min-width)
       ;; the bracket excludes the truth (a misread contact): reopen it
       (setf lo (- u (/ radius 4)) hi (+ u (/ radius 4))))
     (let ((proposal (- u (* gain e))))
-      (values (if (< lo proposal hi)
-                  proposal
-                  (if needed-up (/ (+ (max u lo) hi) 2) (/ (+ lo (min u hi)) 2)))
+      (values (cond (bisect (/ (+ lo hi) 2))
+                    ((< lo proposal hi) proposal)
+                    (needed-up (/ (+ (max u lo) hi) 2))
+                    (t (/ (+ lo (min u hi)) 2)))
               lo hi))))
 
 (defun cop-search-next (search dx dy)
@@ -66,17 +71,25 @@ original trajectory.  NIL offsets (no usable estimate) change nothing."
       (incf (cop-search-steps search))
       (when (plusp m)
         (when (>= (abs dx) (* share m))
+          (let ((sign (if (minusp dx) 1 -1)))
+            (when (= sign (- (cop-search-sign-x search))) (setf (cop-search-bisect-x search) t))
+            (setf (cop-search-sign-x search) sign))
           (multiple-value-bind (u lo hi)
               (%axis-step (cop-search-ux search) (cop-search-lo-x search)
                           (cop-search-hi-x search) dx (cop-search-gain search)
-                          (cop-search-min-width search) (cop-search-radius search))
+                          (cop-search-min-width search) (cop-search-radius search)
+                          (cop-search-bisect-x search))
             (setf (cop-search-ux search) u (cop-search-lo-x search) lo
                   (cop-search-hi-x search) hi)))
         (when (>= (abs dy) (* share m))
+          (let ((sign (if (minusp dy) 1 -1)))
+            (when (= sign (- (cop-search-sign-y search))) (setf (cop-search-bisect-y search) t))
+            (setf (cop-search-sign-y search) sign))
           (multiple-value-bind (u lo hi)
               (%axis-step (cop-search-uy search) (cop-search-lo-y search)
                           (cop-search-hi-y search) dy (cop-search-gain search)
-                          (cop-search-min-width search) (cop-search-radius search))
+                          (cop-search-min-width search) (cop-search-radius search)
+                          (cop-search-bisect-y search))
             (setf (cop-search-uy search) u (cop-search-lo-y search) lo
                   (cop-search-hi-y search) hi))))))
   (cop-search-correction search))

@@ -53,27 +53,39 @@ CALL-WITH-TRIAL-WORLD; KEYS :SENSOR :SEED)."
 (defun rig-push-trajectory (rig &key (count 10))
   "The push trajectory the plan believes in: from the gripper's current
 pose straight down to the tool pose that seats the held part on the
-target's believed pose."
+target's believed pose.  Second value: the contact reference (RX . RY),
+where the held part's socket (its frame origin) lies relative to the
+gripper."
   (let* ((goal-part (transform-pose (pose->transform (getf rig :believed-target))
                                     (getf rig :goal)))
-         (goal-tool (%tool-pose-for goal-part (getf rig :grasp))))
-    (make-linear-trajectory (gripper-pose) goal-tool :count count)))
+         (goal-tool (%tool-pose-for goal-part (getf rig :grasp)))
+         (d (v- (origin goal-part) (origin goal-tool))))
+    (values (make-linear-trajectory (gripper-pose) goal-tool :count count)
+            (cons (x d) (y d)))))
 
 (defun %seated-error (robot rig)
-  "After release: the held part's true x-y error from its true goal (m) and
-its height error (m)."
+  "After release: the held part's true x-y error from its true goal (m, the
+larger of |dx| and |dy|: sockets and holes are square), its height error
+(m) and the difference vector."
   (let* ((part (%true-pose robot (getf rig :held)))
          (goal (transform-pose (pose->transform (%true-pose robot (getf rig :target)))
                                (getf rig :goal)))
          (d (v- (origin part) (origin goal))))
-    (values (sqrt (+ (expt (x d) 2) (expt (y d) 2))) (abs (z d)) d)))
+    (values (max (abs (x d)) (abs (y d))) (abs (z d)) d)))
 
 ;;; Push-adjust trials
 
+(defparameter *airplane-push-step* :underbody-on-bottom-wing
+  "The airplane step the airplane-scale push-adjust experiment uses: the
+underbody's socket onto the bottom-wing's pin (12 mm cavity, 8 mm pin, 2 mm
+per side).  The chassis-on-holder step shows a contact 25 mm above the seat
+in the simulated world even when centred (a box pedestal in the socket;
+see the report), so it is not used for the statistics.")
+
 (defun push-adjust-trial (&key (scale :thesis) (method :thesis) (sensor :ideal) (seed 0)
                                offset record-traces)
-  "One push-adjust trial: a rig of SCALE (:THESIS or :AIRPLANE — the
-chassis onto its holder) with a random target offset drawn from SEED (or
+  "One push-adjust trial: a rig of SCALE (:THESIS or :AIRPLANE — the step
+*AIRPLANE-PUSH-STEP*) with a random target offset drawn from SEED (or
 OFFSET, a cons), pushed with METHOD.  Returns a plist :SUCCESS :PUSHES
 :DX :DY :SIM-S :XY-ERROR-MM :PATH."
   (let* ((rs (sb-ext:seed-random-state seed))
@@ -83,16 +95,17 @@ OFFSET, a cons), pushed with METHOD.  Returns a plist :SUCCESS :PUSHES
                        (:airplane (random-planar-offset rs 0.003d0 0.012d0)))))
          (rig (ecase scale
                 (:thesis (thesis-rig offset))
-                (:airplane (airplane-step-rig :chassis-on-holder offset)))))
+                (:airplane (airplane-step-rig *airplane-push-step* offset)))))
     (with-trial-world (robot belief rig :sensor sensor :seed seed)
-      (let* ((traj (rig-push-trajectory rig))
-             (t0 (robot-time robot))
+      (multiple-value-bind (traj reference) (rig-push-trajectory rig)
+       (let* ((t0 (robot-time robot))
              (result (handler-case
                          (push-adjust traj :method method :step (getf rig :step)
                                            :contact-sign (getf rig :contact-sign)
                                            :search-radius (getf rig :search-radius)
                                            :seat-tolerance (getf rig :seat-tolerance)
                                            :hop (getf rig :hop) :random-state rs
+                                           :reference reference
                                            :record-traces record-traces)
                        (plan-failure (e) (emit-event :push-adjust-failed :reason (princ-to-string e)) (when *trial-debug* (format *error-output* "~&trial failure: ~A~%" e)) nil)))
              (sim-s (- (robot-time robot) t0)))
@@ -100,13 +113,13 @@ OFFSET, a cons), pushed with METHOD.  Returns a plist :SUCCESS :PUSHES
         (multiple-value-bind (xy-error z-error) (%seated-error robot rig)
           (let ((seated (and result (push-result-success result)
                              (<= xy-error (+ (getf rig :clearance) 1d-3))
-                             (<= z-error (max 0.002d0 (getf rig :seat-tolerance))))))
+                             (<= z-error 0.002d0))))
             (list :success (and seated t)
                   :pushes (if result (push-result-pushes result) 0)
                   :dx (car offset) :dy (cdr offset) :sim-s sim-s
                   :xy-error-mm (* 1000 xy-error) :z-error-mm (* 1000 z-error)
                   :path (and result (push-result-path result))
-                  :traces (and result (push-result-traces result)))))))))
+                  :traces (and result (push-result-traces result))))))))))
 
 ;;; Parallel batches
 
@@ -177,8 +190,8 @@ Returns a plist :TRUE :HEURISTIC :COP (classes or NIL) and :TRACE."
                   (thesis-rig target-off)
                   (airplane-step-rig scenario target-off))))
     (with-trial-world (robot belief rig :sensor sensor :seed seed)
-      (let* ((traj (rig-push-trajectory rig))
-             (defaults (%method-defaults :cop))
+      (multiple-value-bind (traj reference) (rig-push-trajectory rig)
+       (let* ((defaults (%method-defaults :cop))
              (contact nil) (trace nil))
         (reach (first traj) :collision-mode :allow-all)
         (tare-sensor :robot robot)
@@ -187,19 +200,22 @@ Returns a plist :TRUE :HEURISTIC :COP (classes or NIL) and :TRACE."
         (if (null contact)
             (list :true class :heuristic nil :cop nil :trace nil :contact nil)
             (progn
-              (press-until (remove-if-not (lambda (p) (< (z (origin p)) (z (origin contact)))) traj)
-                           (getf defaults :press))
+              (when (getf defaults :press)
+                (press-until (remove-if-not (lambda (p) (< (z (origin p)) (z (origin contact)))) traj)
+                             (getf defaults :press)))
               (when record-trace
                 (setf trace (%record-trace (robot-wrench-fluent robot) robot 0.5d0)))
               (robot-sleep robot (getf defaults :settle))
               (let* ((lever (contact-lever))
-                     (single (current-task-wrench))
-                     (window (sample-task-wrench (getf defaults :samples)))
+                     (single (task-wrench-about (current-task-wrench)
+                                                (car reference) (cdr reference)))
+                     (window (task-wrench-about (sample-task-wrench (getf defaults :samples))
+                                                (car reference) (cdr reference)))
                      (sign (getf rig :contact-sign)))
                 (list :true class :contact t
                       :heuristic (heuristic-classify single :contact-sign sign)
                       :cop (cop-classify window :lever lever :contact-sign sign)
-                      :trace trace))))))))
+                      :trace trace)))))))))
 
 (defun confusion-matrix (pairs &key (classes +offset-classes+))
   "Rows of counts: for each true class (in CLASSES order) how often each

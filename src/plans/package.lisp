@@ -28,7 +28,7 @@ voters, trajectories) need no robot.")
    #:task-frame-components #:task-wrench #:make-task-wrench #:task-wrench-p
    #:task-wrench-fx #:task-wrench-fy #:task-wrench-fz
    #:task-wrench-tx #:task-wrench-ty #:task-wrench-tz
-   #:wrench->task-wrench #:average-task-wrenches
+   #:wrench->task-wrench #:average-task-wrenches #:task-wrench-about
    #:centre-of-pressure #:cop-offset-estimate #:cop-classify #:classify-wrench
    #:vector->offset-class
    ;; voting
@@ -55,7 +55,7 @@ voters, trajectories) need no robot.")
    #:push-result-path #:push-result-correction #:push-result-sim-time
    #:push-result-traces #:*push-methods* #:contact-lever
    ;; experiments
-   #:*trial-debug* #:call-with-trial-world #:with-trial-world #:rig-push-trajectory
+   #:*trial-debug* #:*airplane-push-step* #:*seat-tolerance* #:call-with-trial-world #:with-trial-world #:rig-push-trajectory
    #:push-adjust-trial #:classifier-trial #:touch-trial #:run-trials
    #:summarise-push-trials #:confusion-matrix #:matrix-accuracy
    #:*classifier-scenarios* #:*touch-scenarios* #:*touch-methods*

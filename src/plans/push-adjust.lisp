@@ -34,7 +34,7 @@ settle time (s), classifier."
   (ecase method
     (:thesis (list :trigger 1d0 :press 3d0 :samples 1 :settle 0.3d0 :classifier :heuristic))
     (:voting (list :trigger 1d0 :press 3d0 :samples 5 :settle 0.2d0 :classifier :cop))
-    (:cop (list :trigger 2d0 :press 6d0 :samples 10 :settle 0.2d0 :classifier :cop))
+    (:cop (list :trigger 2d0 :press nil :samples 10 :settle 0.3d0 :classifier :cop))
     (:spiral (list :trigger 2d0 :press nil :samples 1 :settle 0d0 :classifier nil))))
 
 (defun %record-trace (fluent robot duration)
@@ -65,6 +65,7 @@ when nothing is held."
                                     (lever :auto) (search-radius 0.04d0) seat-tolerance
                                     (hop 0.012d0) (retare-height 0.01d0)
                                     (spiral-pitch 0.002d0) (random-state *random-state*)
+                                    (reference '(0d0 . 0d0))
                                     (robot *robot*) record-traces (trace-duration 0.5d0))
   "Push the held part along TRAJECTORY (tool poses ending at the goal) and
 correct the gripper from contact wrenches until the end is reached, with
@@ -72,7 +73,9 @@ METHOD (:THESIS :VOTING :COP :SPIRAL, see the file header).  STEP: the fixed
 shift per trusted class (:THESIS, :VOTING).  TRIGGER (N, contact), PRESS
 (N, the load under which the wrench is read; NIL: none), SAMPLES, SETTLE
 (s) and CLASSIFIER (:HEURISTIC or :COP) default per method.  CONTACT-SIGN
--1 for a peg into a hole; LEVER: contact height below the sensor (m,
+-1 for a peg into a hole; REFERENCE (RX . RY): where (world x-y, relative
+to the gripper) the contact should be when on target — torques are taken
+about it (a part grasped away from its socket); LEVER: contact height below the sensor (m,
 negative) for the CoP's friction correction, :AUTO for CONTACT-LEVER.  A contact within
 SEAT-TOLERANCE (m, default 0) of the goal height counts as seated.
 After each contact the gripper retracts HOP above the contact and the
@@ -132,7 +135,8 @@ PUSH-RESULT; signals PUSH-ADJUST-FAILED after MAX-ATTEMPTS."
                  (when record-traces
                    (push (%record-trace fluent robot trace-duration) (push-result-traces result)))
                  (when (plusp settle) (robot-sleep robot settle))
-                 (let ((tw (sample-task-wrench samples :robot robot)))
+                 (let ((tw (task-wrench-about (sample-task-wrench samples :robot robot)
+                                              (car reference) (cdr reference))))
                    (ecase method
                      ((:thesis :voting)
                       (let* ((class (classify-wrench classifier tw :lever lever

@@ -29,7 +29,7 @@ angle (thesis §4.1.1), as (DX . DY)."
 
 (defparameter *thesis-rig*
   '(:target-size (1.0d0 1.0d0 0.5d0) :cavity 1.12d0 :wall 0.1d0 :height 0.3d0 :lid 0.05d0
-    :lift 0.1d0 :step 0.1d0 :offset-min 0.3d0 :offset-max 1.2d0)
+    :lift 0.15d0 :step 0.1d0 :offset-min 0.3d0 :offset-max 1.2d0)
   "The thesis' Gazebo rig, metre scale: a 1 m target box, a hollow box
 whose cavity leaves 6 cm per side (a 0.1 m step always lands within), target
 offsets of 0.3–1.2 m at a random angle, adjustments of 0.1 m.")
@@ -61,7 +61,16 @@ at X=0, Y=0')."
             :believed-target (make-pose (make-3d-vector 0 0 (/ sz 2)) (make-identity-rotation))
             :clearance (/ (- cavity sx) 2) :contact-sign 1 :lift lift :step step
             :seat-tolerance 0.05d0 :search-radius 1.5d0 :true-offset offset
-            :max-speed 0.5d0 :reach 4d0 :hop 0.05d0))))
+            :max-speed 0.5d0 :reach 4d0 :hop 0.12d0))))
+
+(defparameter *seat-tolerance* 0.008d0
+  "How far (m) above its goal height a contact still counts as the part
+seated, at airplane scale.  A compliant wrist lets the hand sag under its
+weight (about 6 mm with the realistic preset, as the thesis' arm hung low,
+§4.3.1), so a seated part stops the wrist above the goal; a part resting on
+a pin beside its socket stops at least 10 mm higher (the parts' closed
+undersides, data/airplane.sexp)."
+  )
 
 (defun airplane-step-rig (step-name offset &key (scene (load-scene)))
   "A rig for the airplane step STEP-NAME alone: its target (with what it
@@ -85,6 +94,6 @@ goal.  Offsets act on the target's whole chain."
           :held (getf held :name) :grasp (getf held :grasp)
           :target (getf target :name) :goal (getf step :goal)
           :clearance (getf step :clearance) :contact-sign (getf step :contact-sign)
-          :lift (getf step :lift) :step 0.002d0 :seat-tolerance 0.001d0
+          :lift (getf step :lift) :step 0.002d0 :seat-tolerance *seat-tolerance*
           :search-radius 0.03d0 :true-offset offset :max-speed 0.05d0 :reach 1.3d0
           :hop 0.01d0)))
