@@ -51,12 +51,16 @@
                         (unique (length (remove-duplicates (coerce seqs 'list))))
                         (dropped (- count unique))
                         (p50 (percentile lat 50)) (p90 (percentile lat 90))
-                        (p99 (percentile lat 99)) (mx (if (plusp received) (reduce #'max lat) 0)))
+                        (p95 (percentile lat 95))
+                        (p99 (percentile lat 99)) (mx (if (plusp received) (reduce #'max lat) 0))
+                        (over (count-if (lambda (l) (> l 2000)) lat)))
                    (format t "~&ROS wrench topic -> fluent, ~D msgs at ~,0F Hz over ~,1F s (separate publisher process)~%"
                            count rate seconds)
                    (format t "~&  ~28A ~12@A~%" "figure" "value")
                    (loop for (k v) in `(("latency p50 (us)" ,p50) ("latency p90 (us)" ,p90)
+                                        ("latency p95 (us)" ,p95)
                                         ("latency p99 (us)" ,p99) ("latency max (us)" ,mx)
+                                        ("over 2000 us" ,over)
                                         ("received" ,received) ("dropped" ,dropped)
                                         ("dropped stale" ,(wrench-dropped-stale sub)))
                          do (format t "  ~28A ~12,1F~%" k v))
@@ -66,7 +70,9 @@
                      (write-json-file json
                                       (list :wrench_to_fluent_latency_us_p50 p50
                                             :wrench_to_fluent_latency_us_p90 p90
+                                            :wrench_to_fluent_latency_us_p95 p95
                                             :wrench_to_fluent_latency_us_p99 p99
+                                            :over_2000_us over
                                             :wrench_to_fluent_latency_us_max mx
                                             :dropped_at_1khz (if (= rate 1000d0) dropped nil)
                                             :dropped dropped :received received :sent count
