@@ -310,6 +310,43 @@ given command-line strings (stopped by pid afterwards)."
                                     5)))))
           (close-ros-robot robot))))))
 
+(test ros.belief-and-goal-markers-reach-rviz-topics
+  (with-timeout-and-leak-check (30)
+    (with-ros-world (spawn)
+      (let* ((belief (make-scene-belief :touch-block))
+             (markers (make-marker-publisher :config (%config)))
+             (got (make-fluent :name :markers :value '()))
+             (subs (list (assembly.ros::%subscribe "/assembly/belief_markers"
+                                                   "visualization_msgs/MarkerArray"
+                                                   (lambda (m) (setf (value got) (cons (cons :belief m) (value got)))))
+                         (assembly.ros::%subscribe "/assembly/goal_markers"
+                                                   "visualization_msgs/MarkerArray"
+                                                   (lambda (m) (setf (value got) (cons (cons :goals m) (value got))))))))
+        (unwind-protect
+             (progn
+               (publish-belief-state markers :belief belief)
+               (publish-goal-poses markers (list (make-pose (v 0.5d0 0 0.1d0) (make-identity-rotation))
+                                                 (make-pose (v 0.6d0 0 0.1d0) (make-identity-rotation))))
+               ;; latched topics: the subscriber gets the last arrays on connecting
+               (is (wait-for (assembly.fluents:fl-funcall (lambda (l) (>= (length l) 2)) got) :timeout 10))
+               (let* ((b (cdr (assoc :belief (value got))))
+                      (g (cdr (assoc :goals (value got))))
+                      (bm (coerce (visualization_msgs-msg:markers b) 'list))
+                      (cube (find-if (lambda (m) (and (= 1 (visualization_msgs-msg:type m))
+                                                      (= 0 (visualization_msgs-msg:action m))))
+                                     bm)))
+                 ;; DELETEALL, the block's cube, its label
+                 (is (= 3 (length bm)))
+                 (is (= 3 (visualization_msgs-msg:action (first bm))))
+                 (is (approx= 0.06d0 (geometry_msgs-msg:x (visualization_msgs-msg:scale cube)) 1d-9))
+                 (is (approx= 0d0 (pose-distance (msg->pose (visualization_msgs-msg:pose cube))
+                                                 (assembly.belief:object-pose :block :belief belief))
+                              1d-9))
+                 (is (find "block" bm :key #'visualization_msgs-msg:text :test #'equal))
+                 (is (= 3 (length (visualization_msgs-msg:markers g))))))
+          (dolist (s subs) (assembly.ros::%unsubscribe s))
+          (assembly.belief:destroy-belief-state belief))))))
+
 ;;; End to end against the simulated robot in another process.
 
 (defun %pose-now (robot)
