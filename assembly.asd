@@ -199,7 +199,8 @@
                (:file "markers")
                (:file "robot")
                (:file "scenes")
-               (:file "sim-node")))
+               (:file "sim-node")
+               (:file "documentation")))
 
 (defsystem "assembly/ros-tests"
   :description "ROS integration tests (start their own roscore)."
