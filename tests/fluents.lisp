@@ -246,8 +246,20 @@
              (is (= 0 (fluent-callback-count sensor))
                  "PULSED registers no callback on its source")
              ;; Derived fluents are registered weakly and freed by the GC.
-             (dotimes (i 20000)
-               (wait-for (fl>= sensor 0)))
+             ;; A derived fluent is registered only while it is waited for.
+             (let ((peak 0))
+               (dotimes (i 20000)
+                 (let ((seen (fluent-pulse-count sensor)))
+                   (wait-for (fl> (fl-funcall (lambda (v) (declare (ignore v))
+                                                (fluent-pulse-count sensor))
+                                              sensor)
+                                  seen)))
+                 (setf peak (max peak (fluent-callback-count sensor))))
+               (is (<= peak 1) "peak ~D callbacks" peak)
+               (is (= 0 (fluent-callback-count sensor))))
+             ;; Pinned ones (a PULSED made on them) are freed by the GC.
+             (dotimes (i 1000)
+               (wait-for (pulsed (fl+ sensor 0))))
              (sb-ext:gc :full t)
              (is (<= (fluent-callback-count sensor) 5)
                  "~D callbacks left after GC" (fluent-callback-count sensor)))
@@ -273,18 +285,26 @@
 (test fluents.set-inside-callback-is-refused
   (let* ((a (make-fluent :value 0))
          (b (make-fluent :value 0))
-         (bad (fl-funcall (lambda (x) (when (> x 0) (setf (value b) x)) x) a)))
+         (bad (fl-funcall (lambda (x) (when (> x 0) (setf (value b) x)) x) a))
+         (pin (pulsed bad)))
+    (declare (ignorable pin))
     (signals fluent-recursive-update (setf (value a) 1))
     (is (= 1 (value a)) "the source keeps its new value")
     (is (= 0 (value b)) "nothing was set from the callback")
     (is (= 0 (value bad)) "the derived fluent keeps its old value")
     (signals fluent-recursive-update
-      (fl-funcall (lambda (x) (setf (value a) x)) a))))
+      (fl-funcall (lambda (x) (setf (value a) x)) a))
+    (signals fluent-recursive-update
+      (fl-funcall (lambda (x) (wait-for a :timeout 1) x) a))))
 
 (test fluents.signalling-function-keeps-network-consistent
   (let* ((a (make-fluent :value 2))
          (inv (fl-funcall (lambda (x) (/ 12 x)) a))
-         (dbl (fl* a 2)))
+         (pin (pulsed inv))            ; observed: kept up to date by A
+         (lazy (fl-funcall (lambda (x) (/ 12 x)) a)) ; unobserved
+         (dbl (fl* a 2))
+         (pin2 (pulsed dbl)))
+    (declare (ignorable pin pin2))
     (is (= 6 (value inv)))
     (let ((c (handler-case (progn (setf (value a) 0) nil)
                (fluent-function-error (c) c))))
@@ -294,10 +314,12 @@
     (is (= 0 (value a)))
     (is (= 6 (value inv)) "old value kept")
     (is (= 0 (value dbl)) "other dependents updated")
+    (signals fluent-function-error (value lazy))
     (setf (value a) 4)
     (is (= 3 (value inv)) "recovers on the next good value")
+    (is (= 3 (value lazy)))
     (signals fluent-function-error (fl-funcall (lambda (x) (error "bad ~A" x)) a))
-    (is (= 2 (fluent-callback-count a)) "a failed creation leaves no callback")))
+    (is (= 2 (fluent-callback-count a)) "only the two observed fluents are callbacks")))
 
 ;;; Heartbeat
 

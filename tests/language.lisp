@@ -94,9 +94,11 @@ books: CLEANED = ENTERED exactly when every entered cleanup ran once."
   (with-timeout-and-leak-check (10)
     (let* ((failure (make-condition 'test-failure :tag :x))
            (cleanups (make-counter))
+           (asleep (make-fluent :value nil))
            (caught (handler-case
-                       (pursue (unwind-protect (sleep 10) (bump cleanups))
-                               (error failure))
+                       (pursue (unwind-protect (progn (setf (value asleep) t) (sleep 10))
+                                 (bump cleanups))
+                               (progn (wait-for asleep) (error failure)))
                      (test-failure (c) c))))
       (is (eq failure caught))
       (is (= 1 (counter-n cleanups))))

@@ -35,7 +35,12 @@ with MAKE-FLUENT; derived ones with FL-FUNCALL and friends."
   ;; propagation may walk a snapshot without the lock
   (dependents '() :type list)
   (dependent-count 0 :type fixnum)
-  (prune-mark 32 :type fixnum))
+  (prune-mark 32 :type fixnum)
+  ;; derived fluents are LAZY: registered with their sources (and so kept
+  ;; up to date by propagation) only while OBSERVERS > 0
+  (lazy nil)
+  (observers 0 :type fixnum)
+  (registered nil))
 
 (setf (documentation 'fluent-p 'function)
       "True when the object X is a fluent (plain, derived or consuming).")
@@ -128,7 +133,8 @@ updated) when a derived fluent's function signalled.  Any thread."))
 
 (defun fluent-pulse-count (fluent)
   "How many times FLUENT (or, for a consuming fluent, its base) has been
-pulsed since it was made.  Any thread."
+pulsed since it was made — for a derived fluent, while it was observed (see
+FL-FUNCALL).  Any thread."
   (fluent-pulses (fluent-notifier (%check-fluent fluent))))
 
 (defun fluent-last-pulse-age (fluent)
@@ -153,17 +159,22 @@ when it was never pulsed."
   "Set (when SET-P) and pulse the fluent F, then update its network."
   (when *in-callback*
     (error 'fluent-recursive-update :fluent f :callback-of *in-callback*))
-  (let ((problem nil))
-    (flet ((commit ()
-             (sb-thread:with-mutex ((fluent-lock f))
-               (when set-p (setf (fluent-value f) new))
-               (%notify-locked f))))
-      (sb-sys:without-interrupts
-        (if (fluent-dependents f)
-            (%with-network-write ()
-              (commit)
-              (setf problem (%propagate f)))
-            (commit))))
+  (let ((problem nil) (done nil))
+    (sb-sys:without-interrupts
+      ;; Fast path: no dependents.  Checked under F's lock, the lock under
+      ;; which a derived fluent registers itself with F, so a registration
+      ;; either precedes this check or sees the committed value.
+      (sb-thread:with-mutex ((fluent-lock f))
+        (unless (fluent-dependents f)
+          (when set-p (setf (fluent-value f) new))
+          (%notify-locked f)
+          (setf done t)))
+      (unless done
+        (%with-network-write ()
+          (sb-thread:with-mutex ((fluent-lock f))
+            (when set-p (setf (fluent-value f) new))
+            (%notify-locked f))
+          (setf problem (%propagate f)))))
     (when problem (error problem))
     new))
 
@@ -194,7 +205,30 @@ deadline, or NIL for none."
          (+ (monotonic-microseconds) (ceiling (* timeout 1000000))))
         (t (error 'invalid-timeout :value timeout))))
 
+(declaim (ftype function %observe %unobserve))
+
+(defun %call-observing (n thunk)
+  "Call THUNK with the lazy fluent N registered in the network (so that
+changes of its sources reach its waiters), then unregister it again."
+  (if (not (fluent-lazy n))
+      (funcall thunk)
+      (let ((observed nil))
+        (unwind-protect
+             (progn
+               (sb-sys:without-interrupts
+                 (sb-thread:with-mutex (*network-lock*)
+                   (%observe n))
+                 (setf observed t))
+               (funcall thunk))
+          (when observed
+            (sb-sys:without-interrupts
+              (sb-thread:with-mutex (*network-lock*)
+                (%unobserve n))))))))
+
 (defun %wait-on (n take deadline)
+  (%call-observing n (lambda () (%%wait-on n take deadline))))
+
+(defun %%wait-on (n take deadline)
   "Block until the function TAKE, called with N's lock held, returns true;
 return its value, or NIL once DEADLINE (monotonic µs, or NIL) has passed.
 Interruptible while sleeping; the lock and the waiter count are restored

@@ -1,13 +1,19 @@
 ;;;; Fluent networks: derived fluents computed from other fluents.
 ;;;;
-;;;; A derived fluent holds its sources strongly; each source holds only a
-;;;; weak pointer to it (trivial-garbage), so a derived fluent lives exactly
-;;;; as long as somebody uses it.  When a source changes, the changing thread
-;;;; recomputes every live dependent under the dependent's own lock (so a
-;;;; recomputation is atomic and the last one always sees the newest source
-;;;; values), wakes its waiters and goes on down the network.  Dead weak
-;;;; pointers are pruned when met and when the list outgrows twice its live
-;;;; size, so a long-lived sensor fluent does not accumulate callbacks.
+;;;; A derived fluent holds its sources strongly.  It is registered with its
+;;;; sources — they hold a weak pointer to it (trivial-garbage) and recompute
+;;;; it when they change — only while it is observed: while a thread waits
+;;;; for it (WAIT-FOR, FL-ACTIVE), while a registered derived fluent depends
+;;;; on it, or for good once a consuming fluent (PULSED, FL-VALUE-CHANGED) was
+;;;; made on it.  An unobserved derived fluent computes its value from its
+;;;; sources when read.  So the CRAM idiom (wait-for (fl> force x)) leaves no
+;;;; callback on FORCE once the wait is over, and the garbage collector frees
+;;;; derived fluents nobody uses (dead weak pointers are pruned when met).
+;;;;
+;;;; Registration, unregistration and propagation all hold *NETWORK-LOCK*,
+;;;; so they never interleave.  A propagation recomputes each registered
+;;;; dependent under the dependent's own lock, wakes its waiters and goes on
+;;;; down the network; readers use the seqlock in fluent.lisp.
 
 (in-package #:assembly.fluents)
 
@@ -17,13 +23,38 @@
   (function nil :type function)
   (args '() :type list))
 
-(defmethod value ((d derived-fluent)) (%consistent-read d))
+(defmethod value ((d derived-fluent))
+  (if (fluent-registered d)
+      (%consistent-read d)
+      (%fresh-value d)))
 
 (defgeneric %peek (x)
   (:documentation "The value of X as a source of a derived fluent: without
 consuming anything; non-fluents stand for themselves.")
   (:method (x) x)
   (:method ((f fluent)) (fluent-value f)))
+
+(declaim (ftype function %compute))
+
+(defmethod %peek ((d derived-fluent))
+  (if (fluent-registered d)
+      (fluent-value d)
+      (multiple-value-bind (v c) (%compute d)
+        (if c (error c) v))))
+
+(defun %fresh-value (d)
+  "The value of the unregistered derived fluent D, computed from its sources
+at one consistent moment of the network."
+  (loop
+    (let ((v1 **network-version**))
+      (cond ((or (evenp v1) (sb-thread:holding-mutex-p *network-lock*))
+             (sb-thread:barrier (:read))
+             (multiple-value-bind (v c) (%compute d)
+               (sb-thread:barrier (:read))
+               (when (or (= v1 **network-version**)
+                         (sb-thread:holding-mutex-p *network-lock*))
+                 (if c (error c) (return v)))))
+            (t (sb-thread:with-mutex (*network-lock*)))))))
 
 ;;; Dependents.
 
@@ -109,6 +140,39 @@ caller).  Returns the first condition met, or NIL."
     (when dead (%prune-dependents n))
     first))
 
+(defun %source-notifiers (d)
+  (remove-duplicates
+   (loop for a in (derived-fluent-args d) when (fluent-p a) collect (fluent-notifier a))))
+
+(defun %observe (n)
+  "Count one more observer of N; register N (and, first, its sources) when
+it becomes observed.  Caller holds *NETWORK-LOCK* with interrupts deferred."
+  (when (and (fluent-lazy n) (= 1 (incf (fluent-observers n))))
+    (dolist (s (%source-notifiers n))
+      (%observe s)
+      (%add-dependent s n))
+    (setf (fluent-registered n) t)
+    ;; No write section is open (we hold the lock): bring the cache up to
+    ;; date from the now registered, up-to-date sources.
+    (sb-thread:with-mutex ((fluent-lock n))
+      (multiple-value-bind (v c) (%compute n)
+        (unless c (setf (fluent-value n) v))))))
+
+(defun %unobserve (n)
+  "Count one observer of N less; unregister N when none is left."
+  (when (and (fluent-lazy n) (zerop (decf (fluent-observers n))))
+    (setf (fluent-registered n) nil)
+    (dolist (s (%source-notifiers n))
+      (%remove-dependent s n)
+      (%unobserve s))))
+
+(defun %pin (n)
+  "Observe N for good (consuming fluents need every pulse of their base)."
+  (when (fluent-lazy n)
+    (sb-sys:without-interrupts
+      (sb-thread:with-mutex (*network-lock*)
+        (%observe n)))))
+
 (defun %make-derived (name function args)
   (let* ((function (if (functionp function)
                        function
@@ -117,33 +181,29 @@ caller).  Returns the first condition met, or NIL."
                            (error 'invalid-argument :name 'function :value function
                                                     :expected "a function or fbound symbol"))))
          (d (%make-derived-fluent :name name :function function :args args
+                                  :lazy t
                                   :lock (sb-thread:make-mutex :name "derived fluent")
-                                  :queue (sb-thread:make-waitqueue :name "derived fluent")))
-         (sources (remove-duplicates
-                   (loop for a in args when (fluent-p a) collect (fluent-notifier a)))))
+                                  :queue (sb-thread:make-waitqueue :name "derived fluent"))))
     (setf (fluent-notifier d) d)
-    ;; Register first, then compute under D's lock: a source change racing
-    ;; with the creation recomputes D after this initial value.
-    (dolist (s sources) (%add-dependent s d))
-    (let ((problem nil))
-      (sb-sys:without-interrupts
-        (sb-thread:with-mutex ((fluent-lock d))
-          (multiple-value-bind (v c) (%compute d)
-            (if c (setf problem c) (setf (fluent-value d) v)))))
-      (when problem
-        (dolist (s sources) (%remove-dependent s d))
-        (error problem)))
+    ;; Unregistered: compute once, to report a failing function at once.
+    (multiple-value-bind (v c) (%compute d)
+      (when c (error c))
+      (setf (fluent-value d) v))
     d))
 
 (defun fl-funcall (function &rest args)
   "A derived fluent whose value is FUNCTION applied to the values of ARGS
-(fluents stand for their current values, other objects for themselves).  It
-is recomputed, in the thread that changed a source, whenever any fluent
-among ARGS is set or pulsed, and every recomputation pulses it.  FUNCTION
-must be quick and must not set fluents (FLUENT-RECURSIVE-UPDATE); if it
-signals, FL-FUNCALL signals FLUENT-FUNCTION-ERROR at creation, and later the
-setter receives it while the derived fluent keeps its old value.  The
-result is kept alive only by its users: sources point to it weakly."
+(fluents stand for their current values, other objects for themselves).
+While it is observed (a thread waits for it, a registered derived fluent
+uses it, or PULSED/FL-VALUE-CHANGED was made on it) it is recomputed, in the
+thread that changed a source, whenever any fluent among ARGS is set or
+pulsed, and every recomputation pulses it; otherwise reading it computes it.
+Either way a reader never sees it older than a source it has seen.
+FUNCTION must be quick and must not set, pulse or wait for fluents
+(FLUENT-RECURSIVE-UPDATE).  If it signals, FLUENT-FUNCTION-ERROR is signalled
+at creation, by VALUE of an unobserved fluent, and for an observed one to
+the setter of the source, the fluent keeping its old value.  Sources point
+to it only weakly: it lives as long as its users keep it."
   (%make-derived (list 'fl-funcall (%function-label function)) function args))
 
 (defun %function-label (function)

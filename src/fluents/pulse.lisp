@@ -50,6 +50,7 @@ Signals NOT-A-FLUENT or INVALID-ARGUMENT on bad input."
     (error 'invalid-argument :name 'handle-missed-pulses :value handle-missed-pulses
                              :expected ":NEVER, :ONCE or :ALWAYS"))
   (let ((base (fluent-notifier fluent)))
+    (%pin base)
     (%share-notifier
      (%make-pulse-fluent :name (list 'pulsed (fluent-name fluent))
                          :source fluent :mode handle-missed-pulses
@@ -89,6 +90,7 @@ then the one seen at each true read.  Signals NOT-A-FLUENT on bad input."
   (let* ((test (coerce test 'function))
          (key (coerce key 'function))
          (base (fluent-notifier fluent)))
+    (%pin base)
     (%share-notifier
      (%make-value-changed-fluent :name (list 'fl-value-changed (fluent-name fluent))
                                  :source fluent :test test :key key
