@@ -210,6 +210,8 @@ deadline, or NIL for none."
 (defun %call-observing (n thunk)
   "Call THUNK with the lazy fluent N registered in the network (so that
 changes of its sources reach its waiters), then unregister it again."
+  (when (and *in-callback* (fluent-lazy n))
+    (error 'fluent-recursive-update :fluent n :callback-of *in-callback*))
   (if (not (fluent-lazy n))
       (funcall thunk)
       (let ((observed nil))

@@ -169,6 +169,8 @@ it becomes observed.  Caller holds *NETWORK-LOCK* with interrupts deferred."
 (defun %pin (n)
   "Observe N for good (consuming fluents need every pulse of their base)."
   (when (fluent-lazy n)
+    (when *in-callback*
+      (error 'fluent-recursive-update :fluent n :callback-of *in-callback*))
     (sb-sys:without-interrupts
       (sb-thread:with-mutex (*network-lock*)
         (%observe n)))))
