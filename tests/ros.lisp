@@ -364,7 +364,9 @@ given command-line strings (stopped by pid afterwards)."
   ;; along x, and touching it along +x must pull the belief to the truth.
   (with-timeout-and-leak-check (120)
     (with-ros-world (spawn)
-      (funcall spawn "--scene" "touch-block" "--tf-rate" "100" "--node-name" "sim_touch")
+      ;; simulated time runs twice as fast as the wall clock: a faster test
+      (funcall spawn "--scene" "touch-block" "--tf-rate" "100" "--real-time-factor" "2"
+               "--node-name" "sim_touch")
       (let ((robot (make-ros-robot :config (%config)))
             (belief (make-scene-belief :touch-block))
             (true-x (x (origin (getf (first (getf (scene-definition :touch-block) :scene))

@@ -28,8 +28,9 @@ Signals INVALID-ARGUMENT for an unknown scene."
 
 (defun make-scene-robot (name &rest args)
   "A simulated robot (ASSEMBLY.SIM:MAKE-SIM-ROBOT) in the true world of the
-scene NAME, paced to real time (it drives a ROS node), without a belief of
-its own.  ARGS go to MAKE-SIM-ROBOT."
+scene NAME, paced to real time unless ARGS give another :REAL-TIME-FACTOR
+(it drives a ROS node), without a belief of its own.  ARGS go to
+MAKE-SIM-ROBOT and take precedence."
   (let ((def (scene-definition name)))
     ;; Called by name: the sim layer's robot wrapper may load after this file
     ;; was written against it.

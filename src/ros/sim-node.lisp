@@ -160,6 +160,7 @@ node.  Runs until STOP returns true; starts and stops the node."
     (:zeroing ("normal" "hang" "absent") :normal)
     (:robot ("sim" "logging") :sim)
     (:sensor ("ideal" "realistic") :ideal) (:sensor-rate :real 100d0)
+    (:real-time-factor :real 1d0)
     (:scene :string nil)
     (:fake-wrench-hz :real 0d0)
     (:ft-driver :flag nil) (:in-topic :string "/sim/ft_raw")
@@ -198,6 +199,7 @@ sensor model, e.g. the logging robot)."
                          (apply #'uiop:symbol-call :assembly.sim :make-sim-robot
                                 :belief nil :real-time-factor 1d0 args)))
                    :sensor (getf opts :sensor)
+                   :real-time-factor (getf opts :real-time-factor)
                    :sensor-options (list :rate-hz (getf opts :sensor-rate)))))))
 
 (defun sim-node-main (args)
