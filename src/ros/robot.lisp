@@ -1,6 +1,10 @@
 ;;;; The ROS robot: a platform ROBOT (a process module) whose motions go to a
 ;;;; driver over the motion protocol, whose wrench comes from the wrench
-;;;; topic, and whose gripper pose comes from TF.
+;;;; topic, and whose gripper pose comes from TF.  The thesis' process
+;;;; modules sent the same motions (reaching, pushing, retracting with
+;;;; collision modes and joint constraints, §3.1.2) to Giskard; its FL-GATE
+;;;; (listing 3) guarded the pushes, which here also watches the sensor
+;;;; while the push runs.
 
 (in-package #:assembly.ros)
 

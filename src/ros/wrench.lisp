@@ -1,4 +1,5 @@
-;;;; The wrench topic into *WRENCH-STATE-FLUENT*.  Each geometry_msgs/
+;;;; The wrench topic into *WRENCH-STATE-FLUENT* (thesis §3.1.1: a ROS
+;;;; subscriber updates the fluent with each message).  Each geometry_msgs/
 ;;;; WrenchStamped is checked (finite, not older than a limit), kept as the
 ;;;; raw reading (for software zeroing), compensated by the software offset
 ;;;; and written to the fluent.  Drops are counted, never silent.
