@@ -2,8 +2,8 @@
 ;;;; driver over the motion protocol, whose wrench comes from the wrench
 ;;;; topic, and whose gripper pose comes from TF.  The thesis' process
 ;;;; modules sent the same motions (reaching, pushing, retracting with
-;;;; collision modes and joint constraints, §3.1.2) to Giskard; its FL-GATE
-;;;; (listing 3) guarded the pushes, which here also watches the sensor
+;;;; collision modes and joint constraints, §2.8.2) to Giskard; its FL-GATE
+;;;; (§3.1.1, listing 3) guarded the pushes; here the gate also watches the sensor
 ;;;; while the push runs.
 
 (in-package #:assembly.ros)
