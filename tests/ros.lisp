@@ -154,7 +154,7 @@ another process)."
 
 (defun call-with-ros-world (thunk)
   (unless *port* (setf *port* (free-port)))
-  (let ((children '()))
+  (let ((children '()) (before (live-children)))
     (unwind-protect
          (progn
            (setf *master* (start-master :port *port*))
@@ -172,6 +172,9 @@ another process)."
       (setf *children* '())
       (dolist (c children) (stop-child-process c))
       (when *master* (stop-master *master*) (setf *master* nil))
+      ;; anything else this test started (say, a master a timeout interrupted
+      ;; before the test could record it)
+      (dolist (c (set-difference (live-children) before)) (stop-child-process c))
       (label-roslisp-threads))))
 
 (defmacro with-ros-world ((spawn) &body body)

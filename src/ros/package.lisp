@@ -29,7 +29,7 @@ section assembly.ros.")
    #:child-process-failed
    ;; child processes and a private master (test harness, benchmarks)
    #:free-port #:child-process #:start-child-process #:stop-child-process
-   #:child-process-pid #:child-process-alive-p #:kill-child-process
+   #:child-process-pid #:child-process-alive-p #:kill-child-process #:live-children
    #:start-master #:stop-master #:master-uri-for-port #:master-alive-p
    #:wait-for-master #:with-master #:*ros-scratch-directory*
    ;; the node in this process

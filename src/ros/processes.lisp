@@ -95,6 +95,10 @@ Idempotent."
       (setf *children* (remove child *children*)))
     (sb-ext:process-exit-code p)))
 
+(defun live-children ()
+  "The child processes started and not yet stopped, newest first (a fresh list)."
+  (bt:with-lock-held (*children-lock*) (copy-list *children*)))
+
 (defun %stop-all-children ()
   (dolist (c (bt:with-lock-held (*children-lock*) (copy-list *children*)))
     (ignore-errors (stop-child-process c :grace 1))))
