@@ -191,6 +191,17 @@ books: CLEANED = ENTERED exactly when every entered cleanup ran once."
       (is (= 10 (counter-n after)) "outer cleanups still ran")
       (is (find :cleanup-failure events :key #'second)))))
 
+(test pursue.evaporates-a-par-waiting-for-its-children
+  ;; The losing branch is a PAR whose own first branch has finished and
+  ;; which waits for a child blocked forever: it must still be evaporated.
+  (with-timeout-and-leak-check (10)
+    (let ((cleanups (make-counter)) (bodies (make-counter)))
+      (is (eq :winner (pursue (par :quick (guarded (bodies cleanups) (wait-for (never))))
+                              (progn (sleep 0.02) :winner))))
+      (is (eq :winner (pursue (progn (sleep 0.02) :winner)
+                              (par :quick (guarded (bodies cleanups) (wait-for (never)))))))
+      (is (= (counter-n bodies) (counter-n cleanups))))))
+
 (test pursue.stress-20k-cycles
   ;; Random winners (returning or failing) among branches that wait, sleep
   ;; or compute; every started body's cleanup runs exactly once.

@@ -45,7 +45,9 @@ ending decides it, and evaporate the tasks that lost."
                                                 '(:succeeded :failed :evaporated)))
                                collect other)))))
     (dolist (loser losers)
-      (%request-evaporation loser))))
+      (%request-evaporation loser))
+    (when (plusp (task-index task))
+      (sb-thread:signal-semaphore (%group-ended group)))))
 
 (defun %evaporate-unfinished (group)
   (dolist (task (%group-tasks group))
@@ -87,9 +89,15 @@ ending decides it, and evaporate the tasks that lost."
                             (unless (task-thread task)
                               (setf (task-thread task) thread)))))))
            (%run-task (first tasks) (first thunks))
+           ;; Wait for the other tasks with interrupts enabled, so that this
+           ;; thread can itself be evaporated while, say, a PAR waits.
+           (loop repeat (length (rest tasks))
+                 do (sb-thread:wait-on-semaphore (%group-ended group)))
            (setf normal t))
-      ;; Interrupts stay deferred until every child thread has been joined:
-      ;; an evaporation of this thread itself takes effect right after.
+      ;; Here every child has ended, or this form is being left abnormally
+      ;; and the unfinished ones are told to evaporate.  Interrupts stay
+      ;; deferred until every child thread has been joined: an evaporation
+      ;; of this thread itself takes effect right after.
       (sb-sys:without-interrupts
         (unless normal
           (%evaporate-unfinished group)

@@ -24,7 +24,9 @@
   (tasks '() :type list)
   ;; the task whose ending decides the form, or :ALL-FAILED (TRY-ALL)
   (decided nil)
-  (remaining 0 :type fixnum))
+  (remaining 0 :type fixnum)
+  ;; signalled once by each child task when it has ended
+  (ended (sb-thread:make-semaphore :name "task group")))
 
 (defstruct (task (:constructor %make-task) (:copier nil))
   "A unit of a plan: a body running in a thread (its own, or for the first
