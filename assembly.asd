@@ -204,10 +204,9 @@
 
 (defsystem "assembly/ros-tests"
   :description "ROS integration tests (start their own roscore)."
-  :depends-on ("assembly/ros" "assembly/plans" "fiveam")
+  :depends-on ("assembly/ros" "assembly/tests")
   :pathname "tests/"
-  :components ((:file "suite")
-               (:file "ros" :depends-on ("suite")))
+  :components ((:file "ros"))
   :perform (test-op (o c)
              (unless (uiop:symbol-call :assembly.tests :run-all :suite :ros)
                (error "assembly ROS tests failed"))))
