@@ -313,6 +313,18 @@ given command-line strings (stopped by pid afterwards)."
                                     5)))))
           (close-ros-robot robot))))))
 
+(defun %cube-marker (array)
+  (find-if (lambda (m) (and (= 1 (visualization_msgs-msg:type m))
+                            (= 0 (visualization_msgs-msg:action m))))
+           (visualization_msgs-msg:markers array)))
+
+(defun %ours-p (array belief)
+  "True when the belief MarkerArray ARRAY shows the block where BELIEF has it."
+  (let ((cube (%cube-marker array)))
+    (and cube (< (pose-distance (msg->pose (visualization_msgs-msg:pose cube))
+                                (assembly.belief:object-pose :block :belief belief))
+                 1d-9))))
+
 (test ros.belief-and-goal-markers-reach-rviz-topics
   (with-timeout-and-leak-check (30)
     (with-ros-world (spawn)
@@ -330,10 +342,20 @@ given command-line strings (stopped by pid afterwards)."
                (publish-belief-state markers :belief belief)
                (publish-goal-poses markers (list (make-pose (v 0.5d0 0 0.1d0) (make-identity-rotation))
                                                  (make-pose (v 0.6d0 0 0.1d0) (make-identity-rotation))))
-               ;; latched topics: the subscriber gets the last arrays on connecting
-               (is (wait-for (assembly.fluents:fl-funcall (lambda (l) (>= (length l) 2)) got) :timeout 10))
-               (let* ((b (cdr (assoc :belief (value got))))
-                      (g (cdr (assoc :goals (value got))))
+               ;; Latched topics: a subscriber gets the last array on connecting
+               ;; (which may be an earlier test's), then ours.
+               (flet ((ours-p (l)
+                        (and (find-if (lambda (e) (and (eq (car e) :goals)
+                                                       (= 3 (length (visualization_msgs-msg:markers (cdr e))))))
+                                      l)
+                             (find-if (lambda (e) (and (eq (car e) :belief) (%ours-p (cdr e) belief)))
+                                      l))))
+                 (is (wait-for (assembly.fluents:fl-funcall #'ours-p got) :timeout 10)))
+               (let* ((b (cdr (find-if (lambda (e) (and (eq (car e) :belief) (%ours-p (cdr e) belief)))
+                                       (value got))))
+                      (g (cdr (find-if (lambda (e) (and (eq (car e) :goals)
+                                                        (= 3 (length (visualization_msgs-msg:markers (cdr e))))))
+                                       (value got))))
                       (bm (coerce (visualization_msgs-msg:markers b) 'list))
                       (cube (find-if (lambda (m) (and (= 1 (visualization_msgs-msg:type m))
                                                       (= 0 (visualization_msgs-msg:action m))))
