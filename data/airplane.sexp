@@ -73,7 +73,7 @@
    :features ((:plate-with-hole (0 0 0) (0.05 0.18 0.006) 0.012 (0 0))
               (:pin (-0.0125 0 0.006) 0.004 0.014))
    ;; grasped at the wing's tip with a horizontal gripper (thesis Fig. 4.2)
-   :grasp (:xyz (0 0.08 0.003) :rpy (-1.5707963267948966 0 0))
+   :grasp (:xyz (0 0.08 0.003) :rpy (1.5707963267948966 0 0))
    :pose (:xyz (-0.15 -0.05 0.02) :rpy (0 0 0)))
   (:name :underbody :type :underbody :holder :body-holder
    ;; a shell 120 x 36 mm with a socket over the bottom-wing pin (frame

@@ -52,8 +52,14 @@ PUSH-RESULT (or NIL when push-adjust failed)."
                     (plan-failure (e)
                       (emit-event :step-failed :step (getf step :name) :reason (princ-to-string e))
                       nil))))
-      ;; where the plan thinks the part went: the gripper's pose now
-      (let ((placed (transform-pose (pose->transform (gripper-pose robot)) (gethash held *grasps*))))
+      ;; where the plan thinks the part went: seated, its goal shifted by the
+      ;; correction push-adjust settled on (the gripper may stop above the
+      ;; seat: a compliant wrist sags, and the seat tolerance allows it)
+      (let ((placed (if (and result (push-result-success result))
+                        (let ((c (push-result-correction result)))
+                          (translate-pose goal-part :x (car c) :y (cdr c)))
+                        (transform-pose (pose->transform (gripper-pose robot))
+                                        (gethash held *grasps*)))))
         (%perform-motion :releasing :object held :target target)
         (remhash held *grasps*)
         (setf (belief:object-pose held) placed)

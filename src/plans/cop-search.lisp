@@ -23,22 +23,26 @@ per axis.  Not thread-safe."
   (gain 1d0 :type double-float)
   (min-share 0.3d0 :type double-float)
   (min-width 0d0 :type double-float)
+  (max-step nil)
   (sign-x 0 :type fixnum) (sign-y 0 :type fixnum)       ; last needed direction
   (bisect-x nil) (bisect-y nil)                         ; a flip was seen
   (steps 0 :type fixnum))
 
-(defun make-cop-search (&key (radius 0.04d0) (gain 1d0) (min-share 0.3d0) min-width)
+(defun make-cop-search (&key (radius 0.04d0) (gain 1d0) (min-share 0.3d0) min-width max-step)
   "A search over corrections within RADIUS metres of the start on each axis.
 GAIN scales the centre-of-pressure proposal; an axis whose share of the
 estimate is below MIN-SHARE is left alone (that side did not touch).  When an
 axis' interval shrinks below MIN-WIDTH (default RADIUS/20) — a misread
-contact excluded the truth — it is reopened around the current correction."
+contact excluded the truth — it is reopened around the current correction.  MAX-STEP (m, or NIL) caps
+one move per axis: on a wide target the rim contact's size means nothing
+and a long jump can miss the target altogether."
   (let ((r (check-finite radius 'radius 'make-cop-search)))
     (unless (plusp r)
       (error 'invalid-argument :name 'radius :value radius :expected "a positive distance"))
     (%make-cop-search :lo-x (- r) :hi-x r :lo-y (- r) :hi-y r :radius r
                       :gain (check-finite gain 'gain) :min-share (ensure-double min-share)
-                      :min-width (ensure-double (or min-width (/ r 20))))))
+                      :min-width (ensure-double (or min-width (/ r 20)))
+                      :max-step (and max-step (ensure-double max-step)))))
 
 (defun cop-search-correction (search)
   "The current correction of SEARCH: two values UX UY (metres)."
@@ -61,6 +65,11 @@ Returns new U, LO, HI."
                     (t (/ (+ lo (min u hi)) 2)))
               lo hi))))
 
+(defun %cap (u new max-step)
+  (if (and max-step (> (abs (- new u)) max-step))
+      (+ u (* (signum (- new u)) max-step))
+      new))
+
 (defun cop-search-next (search dx dy)
   "Feed SEARCH the estimated gripper offset (DX DY) of one contact (e.g. from
 COP-OFFSET-ESTIMATE) and return the new correction UX UY to apply to the
@@ -79,7 +88,8 @@ original trajectory.  NIL offsets (no usable estimate) change nothing."
                           (cop-search-hi-x search) dx (cop-search-gain search)
                           (cop-search-min-width search) (cop-search-radius search)
                           (cop-search-bisect-x search))
-            (setf (cop-search-ux search) u (cop-search-lo-x search) lo
+            (setf (cop-search-ux search) (%cap (cop-search-ux search) u (cop-search-max-step search))
+                  (cop-search-lo-x search) lo
                   (cop-search-hi-x search) hi)))
         (when (>= (abs dy) (* share m))
           (let ((sign (if (minusp dy) 1 -1)))
@@ -90,6 +100,7 @@ original trajectory.  NIL offsets (no usable estimate) change nothing."
                           (cop-search-hi-y search) dy (cop-search-gain search)
                           (cop-search-min-width search) (cop-search-radius search)
                           (cop-search-bisect-y search))
-            (setf (cop-search-uy search) u (cop-search-lo-y search) lo
+            (setf (cop-search-uy search) (%cap (cop-search-uy search) u (cop-search-max-step search))
+                  (cop-search-lo-y search) lo
                   (cop-search-hi-y search) hi))))))
   (cop-search-correction search))

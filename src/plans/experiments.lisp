@@ -105,7 +105,7 @@ OFFSET, a cons), pushed with METHOD.  Returns a plist :SUCCESS :PUSHES
                                            :search-radius (getf rig :search-radius)
                                            :seat-tolerance (getf rig :seat-tolerance)
                                            :hop (getf rig :hop) :random-state rs
-                                           :reference reference
+                                           :reference reference :max-step (getf rig :max-step)
                                            :record-traces record-traces)
                        (plan-failure (e) (emit-event :push-adjust-failed :reason (princ-to-string e)) (when *trial-debug* (format *error-output* "~&trial failure: ~A~%" e)) nil)))
              (sim-s (- (robot-time robot) t0)))
@@ -113,7 +113,7 @@ OFFSET, a cons), pushed with METHOD.  Returns a plist :SUCCESS :PUSHES
         (multiple-value-bind (xy-error z-error) (%seated-error robot rig)
           (let ((seated (and result (push-result-success result)
                              (<= xy-error (+ (getf rig :clearance) 1d-3))
-                             (<= z-error 0.002d0))))
+                             (<= z-error (getf rig :seated-z 0.002d0)))))
             (list :success (and seated t)
                   :pushes (if result (push-result-pushes result) 0)
                   :dx (car offset) :dy (cdr offset) :sim-s sim-s

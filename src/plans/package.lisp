@@ -47,7 +47,7 @@ voters, trajectories) need no robot.")
    #:move-until-contact #:*motion-guard* #:gate-sensor #:tare-sensor #:*sensor-period* #:press-until #:*contact-blanking* #:*tare-settle*
    ;; touch
    #:*touch-threshold* #:*touch-approach* #:*touch-overshoot* #:*fingertip-shape* #:*fingertip-half-extents*
-   #:*grasps* #:touch-trajectory #:reach-over #:update-object-position #:move-object-by
+   #:*grasps* #:touch-trajectory #:reach-over #:*reach-over-height* #:update-object-position #:move-object-by
    #:touch #:touch-both-sides #:touch-yaw
    ;; push-adjust
    #:push-adjust #:push-result #:push-result-p #:push-result-success

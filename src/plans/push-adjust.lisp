@@ -65,7 +65,7 @@ when nothing is held."
                                     (lever :auto) (search-radius 0.04d0) seat-tolerance
                                     (hop 0.012d0) (retare-height 0.01d0)
                                     (spiral-pitch 0.002d0) (random-state *random-state*)
-                                    (reference '(0d0 . 0d0))
+                                    (reference '(0d0 . 0d0)) max-step
                                     (robot *robot*) record-traces (trace-duration 0.5d0))
   "Push the held part along TRAJECTORY (tool poses ending at the goal) and
 correct the gripper from contact wrenches until the end is reached, with
@@ -75,7 +75,8 @@ shift per trusted class (:THESIS, :VOTING).  TRIGGER (N, contact), PRESS
 (s) and CLASSIFIER (:HEURISTIC or :COP) default per method.  CONTACT-SIGN
 -1 for a peg into a hole; REFERENCE (RX . RY): where (world x-y, relative
 to the gripper) the contact should be when on target — torques are taken
-about it (a part grasped away from its socket); LEVER: contact height below the sensor (m,
+about it (a part grasped away from its socket); MAX-STEP: the :COP
+method's longest move per contact (NIL: none); LEVER: contact height below the sensor (m,
 negative) for the CoP's friction correction, :AUTO for CONTACT-LEVER.  A contact within
 SEAT-TOLERANCE (m, default 0) of the goal height counts as seated.
 After each contact the gripper retracts HOP above the contact and the
@@ -95,7 +96,7 @@ PUSH-RESULT; signals PUSH-ADJUST-FAILED after MAX-ATTEMPTS."
          (voter (case method
                   (:thesis (make-dominance-voter))
                   (:voting (make-bayes-voter :accuracy 0.7d0 :threshold 0.95d0))))
-         (search (when (eq method :cop) (make-cop-search :radius search-radius)))
+         (search (when (eq method :cop) (make-cop-search :radius search-radius :max-step max-step)))
          (spiral (when (eq method :spiral)
                    (rest (spiral-offsets :pitch spiral-pitch :spacing (* 0.75d0 spiral-pitch)
                                          :max-radius search-radius))))

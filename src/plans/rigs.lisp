@@ -61,7 +61,10 @@ at X=0, Y=0')."
             :believed-target (make-pose (make-3d-vector 0 0 (/ sz 2)) (make-identity-rotation))
             :clearance (/ (- cavity sx) 2) :contact-sign 1 :lift lift :step step
             :seat-tolerance 0.05d0 :search-radius 1.5d0 :true-offset offset
-            :max-speed 0.5d0 :reach 4d0 :hop 0.12d0))))
+            :max-speed 0.5d0 :reach 4d0 :hop 0.12d0 :max-step 0.25d0
+            ;; seated: the rim well round the box (thesis: "when the rim is
+            ;; around the box, it succeeds")
+            :seated-z 0.05d0))))
 
 (defparameter *seat-tolerance* 0.008d0
   "How far (m) above its goal height a contact still counts as the part
@@ -96,4 +99,4 @@ goal.  Offsets act on the target's whole chain."
           :clearance (getf step :clearance) :contact-sign (getf step :contact-sign)
           :lift (getf step :lift) :step 0.002d0 :seat-tolerance *seat-tolerance*
           :search-radius 0.03d0 :true-offset offset :max-speed 0.05d0 :reach 1.3d0
-          :hop 0.01d0)))
+          :hop 0.012d0 :seated-z 0.002d0)))

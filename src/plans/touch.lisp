@@ -85,14 +85,20 @@ ORIENTATION (default pointing down)."
                             orientation))))
         (make-linear-trajectory (at (- approach)) (at overshoot) :count count)))))
 
+(defparameter *reach-over-height* 0.15d0
+  "The lowest height (m, :map) at which REACH-OVER crosses: above every
+part and holder of the airplane scene.")
+
 (defun reach-over (pose target &key (robot *robot*) (clearance 0.05d0))
-  "Reach POSE by way of poses CLEARANCE metres above TARGET's believed top:
-up from where the gripper is, across, and down, so that going round to
-another side of TARGET does not sweep through it."
+  "Reach POSE by way of poses CLEARANCE metres above TARGET's believed top
+(and no lower than *REACH-OVER-HEIGHT*): up from where the gripper is,
+across, and down, so that going round to another side of TARGET does not
+sweep through it or its neighbours."
   (multiple-value-bind (lo hi) (belief:object-aabb target)
     (declare (ignore lo))
     (let* ((here (gripper-pose robot))
-           (safe (max (z (origin here)) (z (origin pose)) (+ (z hi) clearance)))
+           (safe (max (z (origin here)) (z (origin pose)) (+ (z hi) clearance)
+                      *reach-over-height*))
            (up (make-pose (make-3d-vector (x (origin here)) (y (origin here)) safe)
                           (orientation here)))
            (over (make-pose (make-3d-vector (x (origin pose)) (y (origin pose)) safe)
