@@ -301,15 +301,16 @@ wrist); the mean of opposite touches is closer to the truth."
         (fiveam:signals object-missed
           (touch :horizontal-holder :+x :height 0.03d0))))))
 
-(fiveam:test push-adjust.seats-the-chassis
-  "The thesis method seats a box-scale hollow box offset 0.45 m, and the CoP
-method seats the chassis on its holder offset 6 mm (truth-checked)."
+(fiveam:test push-adjust.seats-a-part
+  "The thesis method seats the metre-scale hollow box offset 0.45 m, and the
+CoP method seats the underbody on the bottom-wing pin offset 6 mm with the
+realistic sensor (both checked against the true world)."
   (with-timeout-and-leak-check (60)
     (let ((thesis (push-adjust-trial :scale :thesis :method :thesis :sensor :ideal :seed 2
                                      :offset '(0.35d0 . -0.28d0))))
       (fiveam:is (getf thesis :success))
       (fiveam:is (> (getf thesis :pushes) 3)))
-    (let ((cop (push-adjust-trial :scale :airplane :method :cop :sensor :ideal :seed 2
+    (let ((cop (push-adjust-trial :scale :airplane :method :cop :sensor :realistic :seed 2
                                   :offset '(-0.006d0 . 0.002d0))))
       (fiveam:is (getf cop :success))
       (fiveam:is (< (getf cop :xy-error-mm) 3d0)))))
