@@ -25,9 +25,12 @@
     (dolist (l lines) (write-line l o))))
 
 (defun run-gnuplot (script)
-  "Run gnuplot on the file SCRIPT.  Signals GNUPLOT-FAILED on a non-zero exit."
+  "Run gnuplot on the file SCRIPT in SCRIPT's directory (the scripts name
+their data and output files relative to it).  Signals GNUPLOT-FAILED on a
+non-zero exit."
   (multiple-value-bind (out err code)
-      (uiop:run-program (list *gnuplot* (namestring script))
+      (uiop:run-program (list *gnuplot* (file-namestring script))
+                        :directory (uiop:pathname-directory-pathname script)
                         :output :string :error-output :string :ignore-error-status t)
     (unless (and code (zerop code))
       (error 'gnuplot-failed :script script :output (concatenate 'string out err)))
@@ -49,14 +52,14 @@ Writes NAME.dat/.gp/.png under DIRECTORY; returns the PNG path."
                                     trials)))
     (%write-lines gp
                   (list "set terminal png size 800,800"
-                        (format nil "set output '~A'" (namestring png))
+                        (format nil "set output '~A'" (file-namestring png))
                         (format nil "set title '~A'" title)
                         (format nil "set xlabel 'x offset (~A)'; set ylabel 'y offset (~A)'" units units)
                         "set size square; set grid"
                         (format nil "plot '~A' using 1:2:(0.5+sqrt($3)/2):($4>0?$3:1/0) with points pt 7 ps variable palette title 'success (size, colour: pushes)', \\"
-                                (namestring dat))
+                                (file-namestring dat))
                         (format nil "     '~A' using 1:2:($4>0?1/0:1) with points pt 2 ps 2 lc rgb 'red' title 'failure'"
-                                (namestring dat))))
+                                (file-namestring dat))))
     (run-gnuplot gp)
     png))
 
@@ -71,13 +74,13 @@ cons).  Returns the PNG path."
                                     collect (format nil "~D ~A ~A" i (%fmt ux) (%fmt uy)))))
     (%write-lines gp
                   (list "set terminal png size 800,800"
-                        (format nil "set output '~A'" (namestring png))
+                        (format nil "set output '~A'" (file-namestring png))
                         (format nil "set title '~A'" title)
                         "set xlabel 'x correction (m)'; set ylabel 'y correction (m)'; set size square; set grid"
                         (format nil "set label 1 'goal' at ~A,~A point pt 3 ps 3 lc rgb 'red' offset 1,1"
                                 (%fmt (car target)) (%fmt (cdr target)))
                         (format nil "plot '~A' using 2:3 with linespoints pt 7 title 'correction after each contact', \\"
-                                (namestring dat))
+                                (file-namestring dat))
                         (format nil "     '' using 2:3:1 with labels offset 1,1 notitle")))
     (run-gnuplot gp)
     png))
@@ -97,7 +100,7 @@ PNG path."
                           (loop for c in classes for i from 0 append (list c i)))))
       (%write-lines gp
                     (list "set terminal png size 700,600"
-                          (format nil "set output '~A'" (namestring png))
+                          (format nil "set output '~A'" (file-namestring png))
                           (format nil "set title '~A'" title)
                           (format nil "set xtics ~A; set ytics ~A" labels labels)
                           "set xlabel 'classified'; set ylabel 'actual offset'"
@@ -105,7 +108,7 @@ PNG path."
                                   (- (length classes) 0.5) (- (length classes) 0.5))
                           "set palette defined (0 'white', 1 'steelblue'); unset key"
                           (format nil "plot '~A' using 1:2:3 with image, '' using 1:2:(sprintf('%d',$3)) with labels"
-                                  (namestring dat)))))
+                                  (file-namestring dat)))))
     (run-gnuplot gp)
     png))
 
@@ -124,13 +127,13 @@ tx ty tz) already averaged over contacts, one panel per offset with forces
       (%write-lines gp
                     (append
                      (list (format nil "set terminal png size 1000,~D" (* 260 (max 1 (ceiling (length labels) 2))))
-                           (format nil "set output '~A'" (namestring png))
+                           (format nil "set output '~A'" (file-namestring png))
                            (format nil "set multiplot layout ~D,2 title '~A'"
                                    (max 1 (ceiling (length labels) 2)) title)
                            "set grid; set xlabel 'time since contact (s)'")
                      (loop for label in labels for i from 0
                            collect (format nil "set title '~(~A~)'; plot '~A' index ~D using 1:2 w l t 'Fx', '' index ~D using 1:3 w l t 'Fy', '' index ~D using 1:4 w l t 'Fz', '' index ~D using 1:($5*100) w l t 'Tx x100', '' index ~D using 1:($6*100) w l t 'Ty x100'"
-                                           label (namestring dat) i i i i i))
+                                           label (file-namestring dat) i i i i i))
                      (list "unset multiplot"))))
     (run-gnuplot gp)
     png))
