@@ -116,8 +116,9 @@
 (defun %uri () (master-uri-for-port *port*))
 
 (defun %config (&rest overrides)
+  ;; a lost result fails the test in 15 s instead of hanging it
   (apply #'make-ros-config :master-uri (%uri) :node-name "assembly_test"
-         :sensor-period 0.01d0 overrides))
+         :sensor-period 0.01d0 :motion-timeout 15d0 overrides))
 
 (defun %poll-until (fn timeout)
   "Poll FN (a cross-process condition: nothing to synchronise on) until true
