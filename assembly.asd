@@ -145,6 +145,7 @@
                (:file "sim-adapter")
                (:file "rigs")
                (:file "experiments")
+               (:file "classifier-experiment")
                (:file "touch-experiment")
                (:file "assemble")
                (:file "batch")))
