@@ -65,7 +65,11 @@
               (:block (-0.032 0 0.01) (0.036 0.03 0.02))
               (:block (0.062 0 0.01) (0.096 0.03 0.02))
               (:pin (0.04 0 0.038) 0.004 0.0055))
-   :grasp (:xyz (0.0 0 0.038) :rpy (3.141592653589793 0 0))
+   ;; grasped across the deck (fingers closing along y): fingers closing
+   ;; along x, opened 8 cm, put the +x fingertip on the wing pin, which
+   ;; pushed the compliant hand 3 mm aside as it grasped, so the part sat
+   ;; 3 mm off in the hand and the socket wall landed on the pedestal top
+   :grasp (:xyz (0.0 0 0.038) :rpy (3.141592653589793 0 1.5707963267948966))
    :pose (:xyz (-0.15 0.15 0.02) :rpy (0 0 1.5707963267948966)))
   (:name :bottom-wing :type :bottom-wing :holder :wing-holder
    ;; 50 x 180 x 6 mm with a 12 mm hole for the chassis pin (2 mm per side)
