@@ -101,12 +101,12 @@ started later still sees the last state).  Needs a running node."
 
 (defun publish-belief (publisher specs)
   "Publish SPECS (see BELIEF-MARKER-ARRAY) as the belief markers."
-  (roslisp:publish (%belief-pub publisher)
+  (%publish (%belief-pub publisher)
                    (belief-marker-array specs :frame (marker-publisher-frame publisher))))
 
 (defun publish-goal-poses (publisher poses)
   "Publish POSES as goal arrows."
-  (roslisp:publish (%goal-marker-pub publisher)
+  (%publish (%goal-marker-pub publisher)
                    (goal-pose-markers poses :frame (marker-publisher-frame publisher))))
 
 ;;; The belief state as marker specs.

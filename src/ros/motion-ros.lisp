@@ -58,7 +58,7 @@ results (both peer-to-peer connections are up)."
 (defun cancel-motion-goal (client id)
   "Ask the driver to stop goal ID of CLIENT where it is.  Does not block."
   (ignore-errors
-   (roslisp:publish (%cancel-pub client)
+   (%publish (%cancel-pub client)
                     (%string-msg (encode-motion-cancel (motion-client-name client) id)))))
 
 (defun send-motion-goal (client goal &key (timeout 120) (connect-timeout 5) watchdog
@@ -89,7 +89,7 @@ ABORTED, REJECTED and unrequested PREEMPTED results."
          (end (+ (monotonic-seconds) timeout)))
     (unwind-protect
          (progn
-           (roslisp:publish (%goal-pub client) (%string-msg (encode-motion-goal goal)))
+           (%publish (%goal-pub client) (%string-msg (encode-motion-goal goal)))
            (let ((result
                    (loop
                      (let ((r (bt:with-lock-held ((%mc-lock client))
@@ -132,18 +132,28 @@ ABORTED, REJECTED and unrequested PREEMPTED results."
 
 (defun publish-motion-result (server result)
   "Publish RESULT (a MOTION-RESULT) on SERVER's result topic."
-  (roslisp:publish (%result-pub server) (%string-msg (encode-motion-result result))))
+  (%publish (%result-pub server) (%string-msg (encode-motion-result result))))
+
+(defvar *goal-running* nil
+  "Bound in a goal thread: a cons whose car is T while the handler may still
+be preempted, NIL once it has finished (then a preemption is ignored).")
 
 (defun %preempt-current (server)
-  "Stop the running goal's thread (it unwinds; the handler stops the robot)."
+  "Stop the running goal's thread (it unwinds; the handler stops the robot).
+The throw happens only while the handler runs, never while the result is
+being published."
   (let ((cur (bt:with-recursive-lock-held ((%ms-lock server)) (%current server))))
     (when (and cur (bt:thread-alive-p (cdr cur)))
       (ignore-errors
-       (bt:interrupt-thread (cdr cur) (lambda () (throw '%motion-preempted :preempted))))
+       (bt:interrupt-thread (cdr cur)
+                            (lambda ()
+                              (when (and *goal-running* (car *goal-running*))
+                                (throw '%motion-preempted :preempted)))))
       (ignore-errors (bt:join-thread (cdr cur))))))
 
 (defun %run-goal (server goal)
-  (let ((status :preempted) (reason "cancelled") (extra '()))
+  (let ((status :preempted) (reason "cancelled") (extra '())
+        (*goal-running* (list t)))
     (unwind-protect
          (catch '%motion-preempted
            (handler-case
@@ -152,7 +162,10 @@ ABORTED, REJECTED and unrequested PREEMPTED results."
                        extra plist))
              (serious-condition (e)
                (setf status (if (typep e 'bad-motion-message) :rejected :aborted)
-                     reason (princ-to-string e)))))
+                     reason (princ-to-string e))))
+           ;; still inside the CATCH: from here on a preemption does nothing
+           (setf (car *goal-running*) nil))
+      (setf (car *goal-running*) nil)
       (ignore-errors
        (publish-motion-result
         server (make-motion-result :client (motion-goal-client goal) :id (motion-goal-id goal)

@@ -85,6 +85,12 @@ belong to roslisp and end with their connection or the node."
     (when (and (bt:thread-alive-p th) (null (bt:thread-name th)))
       (ignore-errors (setf (sb-thread:thread-name th) "roslisp connection")))))
 
+(defun %publish (publication message)
+  "ROSLISP:PUBLISH with interrupts deferred: an interrupt (a task's
+evaporation, a goal's preemption) in the middle of writing would leave half
+a message on the connection and garble every later one."
+  (sb-sys:without-interrupts (roslisp:publish publication message)))
+
 (define-condition subscription-failed (ros-error)
   ((topic :initarg :topic :reader subscription-failed-topic))
   (:report (lambda (c s)

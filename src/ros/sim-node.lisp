@@ -49,7 +49,7 @@
                (let ((w (value fluent)))
                  (when (typep w 'wrench)
                    (ignore-errors
-                    (roslisp:publish publisher
+                    (%publish publisher
                                      (wrench->msg w :frame-id frame-id :seq (incf seq)
                                                     :stamp (ros-time-now))))))))))
 
@@ -143,7 +143,7 @@ node.  Runs until STOP returns true; starts and stops the node."
                   (let ((out (bt:with-lock-held (lock)
                                (setf last w)
                                (if offset (assembly.platform:wrench- w offset) w))))
-                    (roslisp:publish pub (wrench->msg out :frame-id (std_msgs-msg:frame_id
+                    (%publish pub (wrench->msg out :frame-id (std_msgs-msg:frame_id
                                                                      (geometry_msgs-msg:header m))
                                                           :seq (std_msgs-msg:seq
                                                                 (geometry_msgs-msg:header m)))))))))
@@ -255,7 +255,7 @@ Used by bench/ros.lisp; returns the number published."
          (let ((next (monotonic-seconds)) (force (make-3d-vector 0.5 -0.25 1))
                (torque (make-3d-vector 0.01 0.02 0.03)))
            (loop for i from 1 to count
-                 do (roslisp:publish pub (wrench->msg (make-wrench :force force :torque torque)
+                 do (%publish pub (wrench->msg (make-wrench :force force :torque torque)
                                                       :seq i :stamp (ros-time-now)))
                     (incf next period)
                     (let ((wait (- next (monotonic-seconds))))

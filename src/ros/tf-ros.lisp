@@ -64,7 +64,7 @@ Needs a running node."
 (defun broadcast-transforms (broadcaster entries &key (stamp (ros-time-now)) static)
   "Publish ENTRIES, a list of (PARENT CHILD TRANSFORM) with frame-name
 strings, as one tf2_msgs/TFMessage stamped STAMP, on /tf_static when STATIC."
-  (roslisp:publish (if static (%tf-static-pub broadcaster) (%tf-pub broadcaster))
+  (%publish (if static (%tf-static-pub broadcaster) (%tf-pub broadcaster))
                    (roslisp:make-message
                     "tf2_msgs/TFMessage"
                     :transforms (map 'vector (lambda (e)
