@@ -142,7 +142,6 @@
                (:file "push-adjust")
                (:file "airplane")
                (:file "figures")
-               (:file "sim-adapter")
                (:file "rigs")
                (:file "experiments")
                (:file "classifier-experiment")

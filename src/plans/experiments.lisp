@@ -12,6 +12,18 @@
 
 (defun %tool-pose-for (part-pose grasp) (grasp-tool-pose part-pose grasp))
 
+(defun call-with-trial-robot (thunk &rest make-sim-robot-args)
+  "Call THUNK with a fresh simulated robot (ASSEMBLY.SIM:MAKE-SIM-ROBOT with
+MAKE-SIM-ROBOT-ARGS: :SENSOR :SEED :SCENE :GRIPPER-POSE :MAX-SPEED :REACH
+…) bound to *ROBOT* and running as process module; the robot is freed when
+THUNK exits.  The robot publishes into a wrench fluent of its own, so trials
+run in parallel threads of one process, and keeps no belief of its own
+(:BELIEF NIL): the caller binds BELIEF:*BELIEF*, which the robot's motions
+keep in step (grasped objects follow a :GRIPPER object)."
+  (apply #'assembly.sim:call-with-sim-robot thunk
+         :wrench-fluent (make-fluent :name :trial-wrench :value (assembly.platform:make-wrench))
+         :belief nil make-sim-robot-args))
+
 (defun call-with-trial-world (rig thunk &key (sensor :ideal) (seed 0))
   "Build the true world of RIG on a fresh simulated robot (sensor preset
 SENSOR, SEED) with the held part grasped, and a belief holding the target
@@ -48,7 +60,7 @@ CALL-WITH-TRIAL-WORLD; KEYS :SENSOR :SEED)."
                           ,@keys))
 
 (defun %true-pose (robot name)
-  (assembly.sim:true-object-pose (adapter-sim robot) name))
+  (assembly.sim:true-object-pose (assembly.sim:sim-robot-sim robot) name))
 
 (defun rig-push-trajectory (rig &key (count 10))
   "The push trajectory the plan believes in: from the gripper's current

@@ -40,14 +40,6 @@ trajectory's end (thesis: 100 attempts)."))
 the thesis' sensor).  Faster sensors are sampled at this rate.")
 
 
-(define-task-variable *motion-guard* nil
-  "NIL or a fluent: while a contact motion runs, a backend that supports
-guarded motions stops the gripper in the control cycle in which this fluent
-becomes true (as a robot controller's force-threshold stop condition does),
-instead of when the plan's watcher gets round to preempting it.  The plan
-still learns of the contact through its own watcher.  Bound by
-MOVE-UNTIL-CONTACT; inherited by child tasks.")
-
 (defun %perform-motion (type &rest properties)
   "Perform the motion designator of TYPE with PROPERTIES (a plist of
 keyword → value) on the active process module."
@@ -56,11 +48,17 @@ keyword → value) on the active process module."
                                                  collect (list k v))))))
 
 (defun move-along (poses &key (type :pushing) (collision-mode :allow-all)
-                              (constraints '(:base)))
+                              (constraints '(:base)) guard)
   "Move the gripper through POSES with a motion of TYPE (:PUSHING, :REACHING
-or :RETRACTING).  Blocks until done; preemptible."
-  (%perform-motion type :poses poses :collision-mode collision-mode
-                        :constraints constraints))
+or :RETRACTING).  GUARD, NIL or a fluent, makes a guarded motion (the
+motion property (guard F) of docs/interfaces.md): a backend that supports
+it stops the gripper in the control step in which F becomes true, as a
+robot controller's force-threshold stop condition does, instead of when a
+watcher thread gets round to preempting it.  Blocks until done;
+preemptible."
+  (apply #'%perform-motion type :poses poses :collision-mode collision-mode
+                                :constraints constraints
+                                (and guard (list :guard guard))))
 
 (defun reach (pose &key (collision-mode :avoid-all))
   "Reach POSE (no contact expected)."
@@ -167,12 +165,18 @@ after now (robot time) are ignored."
 motion is preempted and FORCE-DETECTED is signalled with the wrench and the
 measured pose.  When the motion ends first, call ON-END (a function; its
 value is returned) — e.g. to signal OBJECT-MISSED."
-  (let ((fluent (robot-wrench-fluent robot))
-        (*motion-guard* contact))
+  (let ((fluent (robot-wrench-fluent robot)))
     (pursue
       (progn (wait-for contact)
              (fail 'force-detected :wrench (value fluent) :pose (gripper-pose robot)))
-      (progn (move-along poses :type type)
-             (if on-end (funcall on-end) :reached)))))
+      ;; the motion is guarded on the same fluent: the robot stops in the
+      ;; step of the contact, the watcher then preempts it
+      (let ((outcome (move-along poses :type type :guard contact)))
+        (cond ((eq outcome :guard)
+               ;; stopped by the guard but not yet preempted (the watcher's
+               ;; thread was slow): the same contact, reported the same way
+               (fail 'force-detected :wrench (value fluent) :pose (gripper-pose robot)))
+              (on-end (funcall on-end))
+              (t :reached))))))
 
 (defun %v->list (v) (list (x v) (y v) (z v)))

@@ -44,7 +44,7 @@ voters, trajectories) need no robot.")
    #:push-adjust-failed #:push-adjust-failed-attempts #:push-adjust-failed-pushes
    #:move-along #:reach #:retract-to #:close-gripper #:open-gripper #:gripper-pose
    #:current-task-wrench #:sample-task-wrench #:push-force-fluent #:contact-fluent
-   #:move-until-contact #:*motion-guard* #:gate-sensor #:tare-sensor #:*sensor-period* #:press-until #:*contact-blanking* #:*tare-settle*
+   #:move-until-contact #:gate-sensor #:tare-sensor #:*sensor-period* #:press-until #:*contact-blanking* #:*tare-settle*
    ;; touch
    #:*touch-threshold* #:*touch-approach* #:*touch-overshoot* #:*fingertip-shape* #:*fingertip-half-extents*
    #:*grasps* #:touch-trajectory #:reach-over #:*reach-over-height* #:update-object-position #:move-object-by
@@ -60,7 +60,7 @@ voters, trajectories) need no robot.")
    #:summarise-push-trials #:confusion-matrix #:matrix-accuracy
    #:*classifier-scenarios* #:*touch-scenarios* #:*touch-methods*
    #:thesis-rig #:airplane-step-rig #:random-planar-offset #:*thesis-rig*
-   #:sim-adapter-robot #:make-trial-robot #:destroy-trial-robot #:call-with-trial-robot
+   #:call-with-trial-robot
    #:plot-offsets-by-pushes #:plot-adjustment-path #:plot-confusion-matrix
    #:plot-force-traces #:run-gnuplot #:gnuplot-failed #:*gnuplot*
    ;; the assembly and the scripts
