@@ -81,13 +81,72 @@ with :GOAL and :GRASP as poses)."
                               (rest shape)))
       shape))
 
+(defparameter *scene-shapes* :primitives
+  "How LOAD-SCENE shapes the scene's objects: :PRIMITIVES (compounds of
+boxes and cylinders, as the data has them), :HULLS (every box and cylinder
+as a convex hull of its corners or of a 16-gon prism: Bullet puts hull
+margins outside the surface, as on the thesis' V-HACD meshes, so the
+pseudo ray cast shows its bias, §4.2.1) or :MESHES (objects with a :MESH
+STL file get that mesh's convex hull, its bounding box's bottom centre at
+the object's frame; the others as :HULLS).")
+
+(defun %box-corners (sx sy sz)
+  (let ((hx (/ sx 2)) (hy (/ sy 2)) (hz (/ sz 2)))
+    (loop for i below 8
+          collect (list (if (logbitp 0 i) hx (- hx)) (if (logbitp 1 i) hy (- hy))
+                        (if (logbitp 2 i) hz (- hz))))))
+
+(defun %prism-points (r h &optional (n 16))
+  (loop for k below n
+        for a = (/ (* 2 pi k) n)
+        append (list (list (* r (cos a)) (* r (sin a)) (- (/ h 2)))
+                     (list (* r (cos a)) (* r (sin a)) (/ h 2)))))
+
+(defun %hullify (shape)
+  "SHAPE with every box and cylinder turned into the equivalent convex hull."
+  (case (first shape)
+    (:box (cons :hull (apply #'%box-corners (rest shape))))
+    (:cylinder (cons :hull (%prism-points (second shape) (third shape))))
+    (:compound (cons :compound (mapcar (lambda (c) (list (first c) (%hullify (second c))))
+                                       (rest shape))))
+    (t shape)))
+
+(defvar *mesh-frames* (make-hash-table :test 'equal)
+  "Mesh file namestring → the pose placing the mesh's bounding-box bottom
+centre at the origin.")
+
+(defun %mesh-frame (file)
+  (or (gethash file *mesh-frames*)
+      (setf (gethash file *mesh-frames*)
+            (let ((v (assembly.bullet:mesh-vertices (assembly.bullet:read-mesh file)))
+                  (lo (vector 1d9 1d9 1d9)) (hi (vector -1d9 -1d9 -1d9)))
+              (loop for i below (length v) by 3
+                    do (dotimes (k 3)
+                         (setf (aref lo k) (min (aref lo k) (aref v (+ i k)))
+                               (aref hi k) (max (aref hi k) (aref v (+ i k))))))
+              (%xyz-pose (- (/ (+ (aref lo 0) (aref hi 0)) 2))
+                         (- (/ (+ (aref lo 1) (aref hi 1)) 2))
+                         (- (aref lo 2)))))))
+
+(defun %mesh-shape (mesh path)
+  "The shape for the :MESH file MESH (relative to the checkout): its convex
+hull, bottom centre at the frame.  Signals BAD-SCENE when it is missing."
+  (let ((file (namestring (asdf:system-relative-pathname "assembly/plans" mesh))))
+    (unless (probe-file file)
+      (error 'bad-scene :path path
+                        :reason (format nil "mesh ~A not found (scripts/setup fetches it)" mesh)))
+    (list :compound (list (%mesh-frame file) (list :mesh file :hull)))))
+
 (defun %object-spec (plist path &key default-holder)
-  (let ((shape (cond ((getf plist :features)
+  (let* ((shape (cond ((and (eq *scene-shapes* :meshes) (getf plist :mesh))
+                      (%mesh-shape (getf plist :mesh) path))
+                     ((getf plist :features)
                       (cons :compound (loop for f in (getf plist :features)
                                             append (%feature->children f path))))
                      ((getf plist :shape) (%shape-from-data (getf plist :shape) path))
                      (t (error 'bad-scene :path path
-                                          :reason (format nil "~S has no shape" (getf plist :name)))))))
+                                          :reason (format nil "~S has no shape" (getf plist :name))))))
+         (shape (if (member *scene-shapes* '(:hulls :meshes)) (%hullify shape) shape)))
     (list :name (getf plist :name) :type (getf plist :type) :shape shape
           :pose (%pose-from-data (getf plist :pose) path)
           :holder (getf plist :holder default-holder)

@@ -19,8 +19,9 @@
 (defparameter +assemble-options+
   '((:seed :integer 1) (:offset-mm :real 25d0) (:no-touch :flag nil) (:json :string nil)
     (:log :string nil) (:sensor ("ideal" "realistic") :ideal)
-    (:method ("thesis" "voting" "cop" "spiral") :cop))
-  "Options of scripts/assemble.")
+    (:method ("thesis" "voting" "cop" "spiral") :cop) (:meshes :flag nil))
+  "Options of scripts/assemble (--meshes: parts that name an STL mesh are
+that mesh's convex hull, in belief and truth; see *SCENE-SHAPES*).")
 
 (defun assemble-main (&optional (args (script-args)))
   "scripts/assemble [--seed N] [--offset-mm X] [--no-touch] [--json FILE]
@@ -33,9 +34,10 @@ every step succeeded."
                  (format *error-output* "~&assemble: seed ~D, offset ~,1F mm, ~(~A~) sensor, ~:[no touch~;touch~], ~(~A~)~%"
                          (getf o :seed) (getf o :offset-mm) (getf o :sensor)
                          (not (getf o :no-touch)) (getf o :method))
-                 (assemble-airplane :seed (getf o :seed) :offset-mm (getf o :offset-mm)
-                                    :touch (not (getf o :no-touch)) :sensor (getf o :sensor)
-                                    :method (getf o :method))))
+                 (let ((*scene-shapes* (if (getf o :meshes) :meshes *scene-shapes*)))
+                  (assemble-airplane :seed (getf o :seed) :offset-mm (getf o :offset-mm)
+                                     :touch (not (getf o :no-touch)) :sensor (getf o :sensor)
+                                     :method (getf o :method)))))
          (wall (- (monotonic-seconds) t0)))
     (format t "~&~%Airplane assembly (thesis Fig. 4.2), localisation error ~,1F mm, ~(~A~) sensor~%"
             (getf o :offset-mm) (getf o :sensor))
@@ -205,53 +207,9 @@ direction and magnitude.")
                                :scenarios (reverse json) :wall_s wall)))
       (list :heuristic (matrix-accuracy mh) :cop (matrix-accuracy mc)))))
 
-;;; scripts/experiment touch
+;;; scripts/experiment touch (src/plans/touch-experiment.lisp)
 
-(defparameter +touch-options+
-  '((:trials :integer 50) (:seed :integer 1) (:sensor ("ideal" "realistic") :realistic)
-    (:json :string nil) (:log :string nil) (:workers :integer 2))
-  "Options of scripts/experiment touch (--trials per scenario and method).")
-
-(defun experiment-touch (args)
-  (let* ((o (parse-command-line args +touch-options+))
-         (scenarios (mapcar #'first *touch-scenarios*))
-         (jobs (loop for sc in scenarios
-                     append (loop for m in *touch-methods*
-                                  append (loop for k below (getf o :trials) collect (list sc m k)))))
-         (t0 (monotonic-seconds))
-         (results (with-log-file ((getf o :log))
-                    (run-trials (length jobs)
-                                (lambda (i)
-                                  (destructuring-bind (sc m k) (nth i jobs)
-                                    (list* :scenario sc :method m
-                                           (touch-trial :scenario sc :method m :sensor (getf o :sensor)
-                                                        :seed (+ (getf o :seed) k)))))
-                                :label "touch" :workers (getf o :workers))))
-         (wall (- (monotonic-seconds) t0))
-         (json '()))
-    (format t "~&~%Touch (thesis Table 4.3): |belief - truth| in mm after touching, ~(~A~) sensor, initial offsets 20-30 mm, ~D trials each~%"
-            (getf o :sensor) (getf o :trials))
-    (format t "~&~24A ~18A ~8A ~8A ~8A ~8A ~6A~%" "scenario" "method" "p50 x" "p95 x" "p50 y" "p95 y" "missed")
-    (flet ((stats (rs key p) (percentile (mapcar (lambda (r) (abs (getf r key))) rs) p)))
-      (dolist (m *touch-methods*)
-        (let ((all (remove-if-not (lambda (r) (eq (getf r :method) m)) results)))
-          (dolist (sc scenarios)
-            (let ((rs (remove-if-not (lambda (r) (eq (getf r :scenario) sc)) all)))
-              (format t "~&~(~24A~) ~(~18A~) ~8,2F ~8,2F ~8,2F ~8,2F ~6D~%" sc m
-                      (stats rs :error-x-mm 50) (stats rs :error-x-mm 95)
-                      (stats rs :error-y-mm 50) (stats rs :error-y-mm 95)
-                      (count-if (lambda (r) (getf r :missed)) rs))))
-          (push (list :method m :error_mm_p95_x (stats all :error-x-mm 95)
-                      :error_mm_p95_y (stats all :error-y-mm 95)
-                      :error_mm_p50_x (stats all :error-x-mm 50)
-                      :error_mm_p50_y (stats all :error-y-mm 50)
-                      :missed (count-if (lambda (r) (getf r :missed)) all) :n (length all))
-                json))))
-    (format t "~&thesis, real robot: without 26-32 / 8-12 mm and 15-20 / 6-8 mm; with 0-3 / 2-5 and 0-3 / 1-4 mm~%")
-    (when (getf o :json)
-      (write-json-file (getf o :json) (list :sensor (getf o :sensor) :trials (getf o :trials)
-                                            :methods (reverse json) :wall_s wall)))
-    (reverse json)))
+(defun experiment-touch (args) (run-touch-experiment args))
 
 (defun experiment-main (&optional (args (script-args)))
   "scripts/experiment push-adjust|classifier|touch [options]: run one of the

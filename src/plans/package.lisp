@@ -37,7 +37,7 @@ voters, trajectories) need no robot.")
    ;; the airplane scene
    #:bad-scene #:bad-scene-path #:bad-scene-reason #:*airplane-scene-path*
    #:scene #:scene-p #:load-scene #:scene-objects #:scene-steps #:scene-path
-   #:scene-object #:scene-step #:step-goal-pose #:grasp-tool-pose
+   #:scene-object #:scene-step #:step-goal-pose #:grasp-tool-pose #:*scene-shapes*
    ;; motions and conditions
    #:force-detected #:force-detected-wrench #:force-detected-pose
    #:object-missed #:object-missed-object #:object-missed-direction
@@ -59,6 +59,7 @@ voters, trajectories) need no robot.")
    #:push-adjust-trial #:classifier-trial #:touch-trial #:run-trials
    #:summarise-push-trials #:confusion-matrix #:matrix-accuracy
    #:*classifier-scenarios* #:*touch-scenarios* #:*touch-methods*
+   #:*table-4-3-scenarios* #:touch-summary #:run-touch-experiment
    #:thesis-rig #:airplane-step-rig #:random-planar-offset #:*thesis-rig*
    #:call-with-trial-robot
    #:plot-offsets-by-pushes #:plot-adjustment-path #:plot-confusion-matrix

@@ -59,16 +59,55 @@ gripper pose.")
         (transform-pose (pose->transform gripper-pose) grasp)
         (belief:object-pose held))))
 
+(defun %held-tool-pose (held)
+  "The tool pose at which the belief's HELD object sits where the belief has
+it (its pose composed with the inverse grasp of *GRASPS*), or NIL when the
+grasp is unknown."
+  (let ((grasp (gethash held *grasps*)))
+    (and grasp
+         (transform-pose (pose->transform (belief:object-pose held))
+                         (transform->pose (transform-inv (pose->transform grasp)))))))
+
+(defun %leading-extent (direction &key (robot *robot*))
+  "How far (m) the moving body reaches ahead of the tool origin along
+DIRECTION: the held object's believed bounding box relative to the tool
+pose that holds it (thesis listing 11's bounding-box expansion, margin
+removed), or the closed fingertips when nothing is held or its grasp is
+unknown."
+  (let* ((held (held-object robot))
+         (tool (and held (%held-tool-pose held))))
+    (if (null tool)
+        (%fingertip-extent direction)
+        (multiple-value-bind (lo hi) (belief:object-aabb held)
+          (let* ((u (%direction-vector direction))
+                 (positive (plusp (+ (x u) (y u))))
+                 (at (%axis-component (origin tool) direction)))
+            (- (if positive
+                   (- (%axis-component hi direction) at)
+                   (- at (%axis-component lo direction)))
+               belief:*shape-margin*))))))
+
+(defun %touch-orientation (robot)
+  "The tool orientation a touch keeps: the one holding the held object as
+the belief has it, else pointing down."
+  (let* ((held (held-object robot))
+         (tool (and held (%held-tool-pose held))))
+    (if tool
+        (orientation tool)
+        (axis-angle->quaternion (make-3d-vector 1 0 0) pi))))
+
 (defun touch-trajectory (target direction &key (lateral 0d0) (height nil) (count 15)
                                                (approach *touch-approach*)
                                                (overshoot *touch-overshoot*)
-                                               (orientation (axis-angle->quaternion
-                                                             (make-3d-vector 1 0 0) pi)))
+                                               (robot *robot*)
+                                               (orientation (%touch-orientation robot)))
   "A touch trajectory for TARGET (a belief object) along DIRECTION (:+X :-X
 :+Y :-Y): COUNT tool poses from APPROACH before the believed face to
-OVERSHOOT beyond it, at LATERAL metres sideways from the face's centre and
-at HEIGHT (default: 1 cm below the target's top).  The tool keeps
-ORIENTATION (default pointing down)."
+OVERSHOOT beyond it (measured at the moving body's leading face: the held
+object's, or the fingertips'), at LATERAL metres sideways from the face's
+centre and at HEIGHT (tool z; default: 1 cm below the target's top).  The
+tool keeps ORIENTATION (default: as it holds the held object, else
+pointing down)."
   (multiple-value-bind (lo hi) (belief:object-aabb target)
     (let* ((u (%direction-vector direction))
            (positive (plusp (+ (x u) (y u))))
@@ -76,7 +115,7 @@ ORIENTATION (default pointing down)."
            (sign (if positive 1d0 -1d0))
            (cx (/ (+ (x lo) (x hi)) 2)) (cy (/ (+ (y lo) (y hi)) 2))
            (z (or height (- (z hi) 0.01d0)))
-           (half (%fingertip-extent direction)))
+           (half (%leading-extent direction :robot robot)))
       (flet ((at (along)
                (let ((a (+ face (* sign (- along half)))))
                  (make-pose (ecase direction
@@ -184,7 +223,7 @@ fluent (summed force above THRESHOLD), retracts, and repeats on a re-spaced
 trajectory.  Returns the list of shifts applied (metres, first first).
 Signals OBJECT-MISSED when a trajectory ends without contact."
   (let* ((traj (or trajectory (touch-trajectory target direction :lateral lateral
-                                                                  :height height)))
+                                                                  :height height :robot robot)))
          (start (first traj))
          (shifts '()))
     (close-gripper)
@@ -204,7 +243,7 @@ Signals OBJECT-MISSED when a trajectory ends without contact."
              ;; the belief moved: aim the next touch at the new surface
              (setf traj (respace-trajectory
                          (touch-trajectory target direction :lateral lateral :height height
-                                                            :count (length traj))
+                                                            :count (length traj) :robot robot)
                          :random-state random-state :min-factor 0.7d0 :max-factor 1.3d0)
                    start (first traj))
              (retry)))
@@ -241,7 +280,7 @@ correction along the axis relative to the pose before (metres)."
         (- mean a0)))))
 
 (defun touch-yaw (target direction &key (spread 0.02d0) (method :exact) (robot *robot*)
-                                        height (apply t))
+                                        height (apply t) (random-state *random-state*))
   "Estimate TARGET's yaw error from two single touches along DIRECTION on the
 same face, SPREAD metres either side of its centre: a face turned by θ
 meets the gripper earlier on one side, by θ × lateral distance.  Turns the
@@ -249,11 +288,13 @@ belief object by the estimate about its vertical axis when APPLY (the
 translation from the two touches is kept).  Returns θ (radians)."
   (let* ((p0 (belief:object-pose target))
          (s1 (progn (touch target direction :touches 1 :lateral (- spread) :height height
-                                            :method method :robot robot)
+                                            :method method :robot robot
+                                            :random-state random-state)
                     (%axis-component (v- (origin (belief:object-pose target)) (origin p0))
                                      direction)))
          (s2 (progn (touch target direction :touches 1 :lateral spread :height height
-                                            :method method :robot robot)
+                                            :method method :robot robot
+                                            :random-state random-state)
                     (%axis-component (v- (origin (belief:object-pose target)) (origin p0))
                                      direction)))
          ;; the lateral axis is y for an x touch and x for a y touch; a
