@@ -103,6 +103,19 @@
   (signals bad-motion-message
     (decode-motion-result "{\"protocol\":1,\"id\":1,\"status\":\"fine\"}")))
 
+(test ros.private-parameters-override-the-configuration
+  (with-timeout-and-leak-check (30)
+    (with-ros-world (spawn)
+      (roslisp:set-param "~wrench_topic" "/robot/ft/wrench")
+      (roslisp:set-param "~zeroing_timeout" 3)
+      (unwind-protect
+           (let ((c (config-from-parameters (%config))))
+             (is (equal "/robot/ft/wrench" (config-value c :wrench-topic)))
+             (is (eql 3d0 (config-value c :zeroing-timeout)))
+             (is (equal "tool_frame" (config-value c :tool-frame))))
+        (roslisp:delete-param "~wrench_topic")
+        (roslisp:delete-param "~zeroing_timeout")))))
+
 (test config.rejects-unknown-keys
   (signals invalid-argument (make-ros-config :wrench-topik "/x"))
   (is (equal "/ft/wrench" (config-value (make-ros-config) :wrench-topic)))
@@ -412,7 +425,13 @@ given command-line strings (stopped by pid afterwards)."
                            (* 1000 (- before true-x)) (* 1000 (- after true-x)))
                    (is (< (abs (- after true-x)) 0.003d0)
                        "belief x ~,4F, truth ~,4F (was ~,4F)" after true-x before)
-                   (is (< (abs (- after true-x)) (abs (- before true-x)))))))
+                   (is (< (abs (- after true-x)) (abs (- before true-x))))))
+               ;; detecting over ROS returns the perceived pose (sim noise ~1 mm)
+               (let ((seen (assembly.designators:pm-execute
+                            robot (assembly.designators:make-designator
+                                   :motion '((:type :detecting) (:object :block))))))
+                 (is (typep seen 'pose))
+                 (is (< (abs (- (x (origin seen)) true-x)) 0.005d0))))
           (close-ros-robot robot)
           (assembly.belief:destroy-belief-state belief))))))
 

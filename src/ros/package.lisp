@@ -33,7 +33,7 @@ section assembly.ros.")
    #:start-master #:stop-master #:master-uri-for-port #:master-alive-p
    #:wait-for-master #:with-master #:*ros-scratch-directory*
    ;; the node in this process
-   #:ros-config #:make-ros-config #:ros-config-p #:config-value
+   #:ros-config #:make-ros-config #:ros-config-p #:config-value #:config-from-parameters
    #:start-ros #:stop-ros #:ros-running-p #:*master-connected-fluent*
    #:reconnect-count #:reconnect-now #:label-roslisp-threads #:ensure-ros-home
    ;; conversions
