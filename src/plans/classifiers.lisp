@@ -107,6 +107,19 @@ offsets from there."
                       :ty (+ (task-wrench-ty task-wrench) (* rx fz))
                       :tz (- (task-wrench-tz task-wrench) (- (* rx fy) (* ry fx))))))
 
+(defun sensor-relative-reference (reference tool-pose sensor-pose)
+  "REFERENCE (RX . RY), a point given in world x-y relative to the origin
+of the tool frame at TOOL-POSE, re-expressed relative to the origin of the
+sensor frame at SENSOR-POSE (both poses in :map).  The wrench is measured
+about the sensor origin, which sits a flange behind the tool point: for a
+gripper pointing down the two share x-y, but a horizontal gripper (the
+bottom-wing, held at its tip) has its sensor 0.1 m behind the tool
+horizontally, and a reference taken about the tool point would misread
+every push by that lever arm.  Returns a fresh cons."
+  (let ((tool (origin tool-pose)) (sensor (origin sensor-pose)))
+    (cons (+ (ensure-double (car reference)) (- (x tool) (x sensor)))
+          (+ (ensure-double (cdr reference)) (- (y tool) (y sensor))))))
+
 (defun average-task-wrenches (wrenches)
   "The component-wise mean of the non-empty list of TASK-WRENCHes WRENCHES."
   (let ((n (float (length wrenches) 1d0)))
