@@ -419,7 +419,7 @@ given command-line strings (stopped by pid afterwards)."
                        (assembly.platform:*robot* robot))
                    (assembly.designators:with-process-modules-running (robot)
                      (assembly.plans:touch :block :+x))
-                   (publish-belief-state (assembly.ros::%ros-markers robot)))
+                   (publish-belief-state (ros-robot-markers robot)))
                  (let ((after (x (origin (assembly.belief:object-pose :block :belief belief)))))
                    (format t "~&    [touch over ROS: belief x error ~,2F mm -> ~,2F mm]~%"
                            (* 1000 (- before true-x)) (* 1000 (- after true-x)))

@@ -30,6 +30,7 @@
         (ros-robot-wrench "The WRENCH-SUBSCRIBER of a ROS-ROBOT.")
         (ros-robot-tf "The TF-LISTENER of a ROS-ROBOT (its buffer: TF-LISTENER-BUFFER).")
         (ros-robot-motion-client "The MOTION-CLIENT a ROS-ROBOT sends its goals with.")
+        (ros-robot-markers "The MARKER-PUBLISHER of a ROS-ROBOT (belief and goal markers).")
         (last-zeroing-method ":HARDWARE or :SOFTWARE: how the ROS-ROBOT last zeroed its sensor, or NIL.")
         (tf-listener-buffer "The TF-BUFFER a TF-LISTENER fills.")
         (tf-listener-received "How many transforms a TF-LISTENER stored.")

@@ -76,6 +76,6 @@ section assembly.ros.")
    ;; the robot
    #:ros-robot #:make-ros-robot #:close-ros-robot #:motion->goal #:goal->motion
    #:ros-robot-config #:ros-robot-wrench
-   #:ros-robot-tf #:ros-robot-motion-client #:last-zeroing-method
+   #:ros-robot-tf #:ros-robot-motion-client #:ros-robot-markers #:last-zeroing-method
    ;; the simulated robot as a node
    #:run-sim-node #:run-ft-driver #:sim-node-main #:no-wrench-yet #:ros-error-already-running))

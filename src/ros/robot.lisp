@@ -13,7 +13,7 @@
    (wrench :initarg :wrench :reader ros-robot-wrench)
    (tf :initarg :tf :reader ros-robot-tf)
    (client :initarg :client :reader %ros-client :reader ros-robot-motion-client)
-   (markers :initarg :markers :reader %ros-markers)
+   (markers :initarg :markers :reader %ros-markers :reader ros-robot-markers)
    (commanded :initform nil :accessor %commanded)
    (held :initform nil :accessor %held)
    (zeroing :initform nil :accessor last-zeroing-method))
