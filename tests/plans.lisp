@@ -310,7 +310,8 @@ realistic sensor (both checked against the true world)."
                                      :offset '(0.35d0 . -0.28d0))))
       (fiveam:is (getf thesis :success))
       (fiveam:is (> (getf thesis :pushes) 3)))
-    (let ((cop (push-adjust-trial :scale :airplane :method :cop :sensor :realistic :seed 2
-                                  :offset '(-0.006d0 . 0.002d0))))
+    (let ((cop (let ((*airplane-push-step* :underbody-on-bottom-wing))
+                 (push-adjust-trial :scale :airplane :method :cop :sensor :realistic :seed 2
+                                    :offset '(-0.006d0 . 0.002d0)))))
       (fiveam:is (getf cop :success))
       (fiveam:is (< (getf cop :xy-error-mm) 3d0)))))

@@ -87,17 +87,21 @@ larger of |dx| and |dy|: sockets and holes are square), its height error
 
 ;;; Push-adjust trials
 
-(defparameter *airplane-push-step* :underbody-on-bottom-wing
-  "The airplane step the airplane-scale push-adjust experiment uses: the
-underbody's socket onto the bottom-wing's pin (12 mm cavity, 8 mm pin, 2 mm
-per side).  The chassis-on-holder step shows a contact 25 mm above the seat
-in the simulated world even when centred (a box pedestal in the socket;
-see the report), so it is not used for the statistics.")
+(defparameter *airplane-push-step* '(:chassis-on-holder :underbody-on-bottom-wing)
+  "The airplane step (a step name) or steps (a list: trial seed S uses the
+(S mod length)th) of the airplane-scale push-adjust experiment: the chassis'
+socket over the horizontal holder's pedestal (20 mm cavity, 16 mm
+pedestal) and the underbody's socket over the bottom-wing's pin (12 mm
+cavity, 8 mm pin), 2 mm clearance per side each.")
+
+(defun %airplane-push-step (seed)
+  (let ((steps *airplane-push-step*))
+    (if (listp steps) (nth (mod seed (length steps)) steps) steps)))
 
 (defun push-adjust-trial (&key (scale :thesis) (method :thesis) (sensor :ideal) (seed 0)
                                offset record-traces)
-  "One push-adjust trial: a rig of SCALE (:THESIS or :AIRPLANE — the step
-*AIRPLANE-PUSH-STEP*) with a random target offset drawn from SEED (or
+  "One push-adjust trial: a rig of SCALE (:THESIS or :AIRPLANE — a step of
+*AIRPLANE-PUSH-STEP*, chosen by SEED) with a random target offset drawn from SEED (or
 OFFSET, a cons), pushed with METHOD.  Returns a plist :SUCCESS :PUSHES
 :DX :DY :SIM-S :XY-ERROR-MM :PATH."
   (let* ((rs (sb-ext:seed-random-state seed))
@@ -107,7 +111,7 @@ OFFSET, a cons), pushed with METHOD.  Returns a plist :SUCCESS :PUSHES
                        (:airplane (random-planar-offset rs 0.003d0 0.012d0)))))
          (rig (ecase scale
                 (:thesis (thesis-rig offset))
-                (:airplane (airplane-step-rig *airplane-push-step* offset)))))
+                (:airplane (airplane-step-rig (%airplane-push-step seed) offset)))))
     (with-trial-world (robot belief rig :sensor sensor :seed seed)
       (multiple-value-bind (traj reference) (rig-push-trajectory rig)
        (let* ((t0 (robot-time robot))
@@ -126,7 +130,7 @@ OFFSET, a cons), pushed with METHOD.  Returns a plist :SUCCESS :PUSHES
           (let ((seated (and result (push-result-success result)
                              (<= xy-error (+ (getf rig :clearance) 1d-3))
                              (<= z-error (getf rig :seated-z 0.002d0)))))
-            (list :success (and seated t)
+            (list :success (and seated t) :step (and (eq scale :airplane) (%airplane-push-step seed))
                   :pushes (if result (push-result-pushes result) 0)
                   :dx (car offset) :dy (cdr offset) :sim-s sim-s
                   :xy-error-mm (* 1000 xy-error) :z-error-mm (* 1000 z-error)
