@@ -17,15 +17,6 @@ five airplane steps of Fig. 4.2 / Appendix A.")
   (multiple-value-bind (dx dy) (offset-class-vector class)
     (cons (* dx magnitude) (* dy magnitude))))
 
-(defun %wrench-difference (a b)
-  "The TASK-WRENCH B − A (component-wise)."
-  (make-task-wrench :fx (- (task-wrench-fx b) (task-wrench-fx a))
-                    :fy (- (task-wrench-fy b) (task-wrench-fy a))
-                    :fz (- (task-wrench-fz b) (task-wrench-fz a))
-                    :tx (- (task-wrench-tx b) (task-wrench-tx a))
-                    :ty (- (task-wrench-ty b) (task-wrench-ty a))
-                    :tz (- (task-wrench-tz b) (task-wrench-tz a))))
-
 (defun %below (traj z) (remove-if-not (lambda (p) (< (z (origin p)) z)) traj))
 
 (defun classifier-trial (&key (scenario :chassis-on-holder) (class :+x-off) (magnitude 0.01d0)
@@ -35,12 +26,14 @@ five airplane steps of Fig. 4.2 / Appendix A.")
   "Put the gripper MAGNITUDE metres off its goal in the direction CLASS (plus
 a random sideways JITTER fraction) and push down until contact (2 N).  The
 thesis heuristic classifies one frame of that contact.  The improved
-classifier then lifts RETARE-HEIGHT, re-tares the sensor in the push pose,
-pushes again to LOW-FORCE and presses on to HIGH-FORCE (N), averaging
-SAMPLES frames after SETTLE seconds at each level, and takes the centre of
-pressure from the difference of the two windows (slope of torque over force
-across the loading transient: constant biases cancel).
-Returns a plist :TRUE :HEURISTIC :COP (classes or NIL), :OFFSET (the
+classifier then lifts RETARE-HEIGHT, re-tares the sensor in the push pose
+(no bias from the reach or the tare pose), pushes again to LOW-FORCE,
+presses on to HIGH-FORCE (N) and, after SETTLE seconds, takes the centre of
+pressure (with the friction correction over the lever arm) from the mean of
+SAMPLES frames.
+The thesis heuristic reads the raw torques about the sensor (:HEURISTIC)
+and, beside it, about the expected contact (:HEURISTIC-REF).
+Returns a plist :TRUE :HEURISTIC :HEURISTIC-REF :COP (classes or NIL), :OFFSET (the
 gripper's true offset), :ESTIMATE (DX . DY), :FZ and :TRACE."
   (let* ((rs (sb-ext:seed-random-state seed))
          (off (%class-offset class magnitude))
@@ -73,11 +66,15 @@ gripper's true offset), :ESTIMATE (DX . DY), :FZ and :TRACE."
             (when record-trace
               (setf trace (%record-trace (robot-wrench-fluent robot) robot 0.5d0)))
             (robot-sleep robot 0.3d0)
+            ;; the thesis read one frame's torques about the sensor (listing
+            ;; 4); the same frame about the expected contact is shown beside
             (let* ((r (ref))
-                   (single (task-wrench-about (current-task-wrench) (car r) (cdr r))))
-              (setf result (list* :heuristic (heuristic-classify single :contact-sign sign)
+                   (raw (current-task-wrench))
+                   (about (task-wrench-about raw (car r) (cdr r))))
+              (setf result (list* :heuristic (heuristic-classify raw :contact-sign sign)
+                                  :heuristic-ref (heuristic-classify about :contact-sign sign)
                                   :trace trace result)))
-            ;; the improved reading: re-tare just above the contact, load twice
+            ;; the improved reading: re-tare just above the contact, push again
             (let* ((cz (z (origin contact)))
                    (above (translate-pose contact :z retare-height)))
               (retract-to above)
@@ -87,26 +84,18 @@ gripper's true offset), :ESTIMATE (DX . DY), :FZ and :TRACE."
                     (setf result (list* :cop nil result))
                     (let* ((lever (contact-lever))
                            (r (ref))
-                           (w1 (progn (robot-sleep robot settle)
-                                      (task-wrench-about (sample-task-wrench samples) (car r) (cdr r))))
-                           (w2 (progn (press-until (%below traj cz) high-force)
-                                      (robot-sleep robot settle)
-                                      (task-wrench-about (sample-task-wrench samples) (car r) (cdr r))))
-                           (slope (%wrench-difference w1 w2)))
+                           (w (progn (press-until (%below traj cz) high-force)
+                                     (robot-sleep robot settle)
+                                     (task-wrench-about (sample-task-wrench samples)
+                                                        (car r) (cdr r)))))
                       (multiple-value-bind (dx dy)
-                          (cop-offset-estimate slope :lever lever :contact-sign sign)
-                        (multiple-value-bind (ax ay)
-                            (cop-offset-estimate w2 :lever lever :contact-sign sign)
-                          (setf result
-                                (list* :cop (and ax (vector->offset-class ax ay))
-                                       :cop-slope (and dx (> (task-wrench-fz slope) 0.5d0)
-                                                       (vector->offset-class dx dy))
-                                       :cop-low (multiple-value-bind (lx ly)
-                                                    (cop-offset-estimate w1 :lever lever :contact-sign sign)
-                                                  (and lx (vector->offset-class lx ly)))
-                                       :estimate (and ax (cons ax ay))
-                                       :fz (task-wrench-fz w2)
-                                       result)))))))))
+                          (cop-offset-estimate w :lever lever :contact-sign sign)
+                        (setf result
+                              (list* :cop (and dx (> (task-wrench-fz w) low-force)
+                                               (vector->offset-class dx dy))
+                                     :estimate (and dx (cons dx dy))
+                                     :fz (task-wrench-fz w)
+                                     result))))))))
           result)))))
 
 (defun confusion-matrix (pairs &key (classes +offset-classes+))
@@ -123,3 +112,128 @@ class, then NIL (no decision), was predicted.  PAIRS: (true . predicted)."
   (let ((total (reduce #'+ (mapcar (lambda (row) (reduce #'+ row)) matrix)))
         (diag (loop for row in matrix for i from 0 sum (nth i row))))
     (if (zerop total) 0d0 (/ diag (float total 1d0)))))
+
+;;; The batch: jobs, table, figures and numbers
+
+(defun %classifier-magnitudes (scenario)
+  "Offsets (m) tried per direction: 0.3/0.6/0.9 m on the metre rig (thesis
+§4.1.1), 5–20 mm on the airplane (2 mm clearance per side)."
+  (if (eq scenario :thesis-box) '(0.3d0 0.6d0 0.9d0) '(0.005d0 0.01d0 0.015d0 0.02d0)))
+
+(defun run-classifier-trials (scenarios &key (trials 5) (seed 1) (sensor :realistic)
+                                             (workers (%kernel-workers)) (traces t))
+  "Run CLASSIFIER-TRIAL for every scenario of SCENARIOS, offset class and
+magnitude, TRIALS times each (seeds from SEED), over WORKERS lparallel
+workers.  With TRACES the first trial of each offset records its force
+trace.  Returns the trial plists, each with :SCENARIO and :MAGNITUDE added."
+  (let ((jobs (loop for sc in scenarios
+                    append (loop for class in +offset-classes+
+                                 append (loop for m in (%classifier-magnitudes sc)
+                                              append (loop for k below trials
+                                                           collect (list sc class m k)))))))
+    (run-trials (length jobs)
+                (lambda (i)
+                  (destructuring-bind (sc class m k) (nth i jobs)
+                    (list* :scenario sc :magnitude m
+                           (classifier-trial :scenario sc :class class :magnitude m
+                                             :sensor sensor :seed (+ seed (* 1000 k) i)
+                                             :record-trace (and traces (zerop k))))))
+                :label "classifier" :workers workers)))
+
+(defparameter +classifier-columns+
+  '((:heuristic "thesis" "the thesis heuristic, one frame, torques about the sensor (listing 4)")
+    (:heuristic-ref "thesis@ref" "the same heuristic on torques about the expected contact")
+    (:cop "improved" "centre of pressure after re-taring in the push pose, 5 N, 10 frames"))
+  "The classifiers the experiment compares: result key, column title, what it is.")
+
+(defun %matrix-of (results key)
+  (confusion-matrix (mapcar (lambda (r) (cons (getf r :true) (getf r key))) results)))
+
+(defun classifier-summary (results)
+  "The numbers of Table 4.2 for RESULTS (from RUN-CLASSIFIER-TRIALS): a
+plist with :SCENARIOS (per scenario: :SCENARIO :N and per classifier of
++CLASSIFIER-COLUMNS+ its accuracy and confusion matrix), :AIRPLANE and :ALL
+(the same over the airplane scenarios, i.e. all but the metre rig, and over
+everything)."
+  (flet ((block-of (rs)
+           (loop for (key) in +classifier-columns+
+                 for m = (%matrix-of rs key)
+                 append (list key (list :accuracy (matrix-accuracy m) :confusion m)))))
+    (let ((scenarios (remove-duplicates (mapcar (lambda (r) (getf r :scenario)) results)
+                                        :from-end t))
+          (airplane (remove :thesis-box results :key (lambda (r) (getf r :scenario)))))
+      (list :scenarios (loop for sc in scenarios
+                             for rs = (remove sc results :key (lambda (r) (getf r :scenario))
+                                                         :test-not #'eq)
+                             collect (list* :scenario sc :n (length rs) (block-of rs)))
+            :airplane (list* :n (length airplane) (block-of airplane))
+            :all (list* :n (length results) (block-of results))))))
+
+(defun %accuracy (block key) (getf (getf block key) :accuracy))
+
+(defun print-classifier-table (summary &key (stream *standard-output*))
+  "Print SUMMARY (from CLASSIFIER-SUMMARY) as the readable Table 4.2."
+  (format stream "~&~26A~{ ~11A~} ~5A~%" "scenario" (mapcar #'second +classifier-columns+) "n")
+  (flet ((row (name block)
+           (format stream "~&~(~26A~)~{ ~11,3F~} ~5D~%" name
+                   (loop for (key) in +classifier-columns+ collect (%accuracy block key))
+                   (getf block :n))))
+    (dolist (b (getf summary :scenarios)) (row (getf b :scenario) b))
+    (row "total, airplane" (getf summary :airplane))
+    (row "total, all" (getf summary :all)))
+  (format stream "~&thesis heuristic on the real robot: 0.261 0.227 0.750 0.387 0.659, total 0.486~%")
+  (format stream "~&columns:~%~:{  ~*~A: ~A~%~}" (mapcar (lambda (c) (list (first c) (second c) (third c)))
+                                                    +classifier-columns+))
+  (format stream "~&airplane confusion, rows actual +x -x +y -y, columns +x -x +y -y none:~%")
+  (loop for (key title) in +classifier-columns+
+        do (format stream "  ~11A ~S~%" title (getf (getf (getf summary :airplane) key) :confusion))))
+
+(defun classifier-figures (summary results dir)
+  "Write Fig. 4.5 (airplane confusion matrices of the thesis heuristic and
+the improved classifier) and Appendix A (per scenario, one force trace per
+offset direction) into DIR.  Returns the files written; a missing gnuplot
+is reported on *ERROR-OUTPUT*, not fatal."
+  (let ((airplane (getf summary :airplane)) (files '()))
+    (flet ((safe (thunk)
+             (handler-case (push (funcall thunk) files)
+               (gnuplot-failed (e) (format *error-output* "~&warning: ~A~%" e)))))
+      (safe (lambda () (plot-confusion-matrix (getf (getf airplane :heuristic) :confusion) dir
+                                              :name "fig-4-5-confusion-heuristic"
+                                              :title "Thesis heuristic, airplane steps (cf. Fig. 4.5)")))
+      (safe (lambda () (plot-confusion-matrix (getf (getf airplane :cop) :confusion) dir
+                                              :name "fig-4-5-confusion-cop"
+                                              :title "Improved (re-tared centre of pressure), airplane steps")))
+      (dolist (sc (remove-duplicates (mapcar (lambda (r) (getf r :scenario)) results) :from-end t))
+        (let ((traces (loop for class in +offset-classes+
+                            for r = (find-if (lambda (r) (and (eq (getf r :scenario) sc)
+                                                              (eq (getf r :true) class)
+                                                              (getf r :trace)))
+                                             results)
+                            when r append (list class (getf r :trace)))))
+          (when traces
+            (safe (lambda () (plot-force-traces traces dir
+                                                :name (format nil "appendix-a-~(~A~)" sc)
+                                                :title (format nil "Contact wrench, ~(~A~)" sc))))))))
+    (nreverse files)))
+
+(defun classifier-json (summary &key sensor trials seed wall)
+  "The --json document of the classifier experiment: ACCURACY is the
+improved classifier over the airplane scenarios (the target),
+HEURISTIC_ACCURACY the thesis heuristic there; *_ALL over every scenario
+including the metre rig; per scenario accuracies and confusion matrices."
+  (let ((air (getf summary :airplane)) (all (getf summary :all)))
+    (flet ((flat (block)
+             (loop for (key) in +classifier-columns+
+                   for name = (substitute #\_ #\- (string-downcase key))
+                   append (list (intern (string-upcase (format nil "~A_accuracy" name)) :keyword)
+                                (%accuracy block key)
+                                (intern (string-upcase (format nil "~A_confusion" name)) :keyword)
+                                (getf (getf block key) :confusion)))))
+      (list* :sensor sensor :trials_per_offset trials :seed seed :wall_s wall
+             :accuracy (%accuracy air :cop)
+             :accuracy_all (%accuracy all :cop) :heuristic_accuracy_all (%accuracy all :heuristic)
+             :n_airplane (getf air :n) :n_all (getf all :n)
+             :scenarios (mapcar (lambda (b) (list* :scenario (getf b :scenario) :n (getf b :n)
+                                                   (flat b)))
+                                (getf summary :scenarios))
+             (flat air)))))
