@@ -30,7 +30,7 @@ voters, trajectories) need no robot.")
    #:task-wrench-tx #:task-wrench-ty #:task-wrench-tz
    #:wrench->task-wrench #:average-task-wrenches #:task-wrench-about
    #:centre-of-pressure #:cop-offset-estimate #:cop-classify #:classify-wrench
-   #:vector->offset-class
+   #:vector->offset-class #:sensor-relative-reference
    ;; voting
    #:voter #:make-dominance-voter #:make-plurality-voter #:make-bayes-voter
    #:voter-add #:voter-reset #:voter-total #:voter-counts #:voter-posterior
@@ -58,6 +58,7 @@ voters, trajectories) need no robot.")
    #:*trial-debug* #:*airplane-push-step* #:*seat-tolerance* #:call-with-trial-world #:with-trial-world #:rig-push-trajectory
    #:push-adjust-trial #:classifier-trial #:touch-trial #:run-trials
    #:summarise-push-trials #:confusion-matrix #:matrix-accuracy
+   #:run-classifier-trials #:classifier-summary #:print-classifier-table #:classifier-figures #:classifier-json
    #:*classifier-scenarios* #:*touch-scenarios* #:*touch-methods*
    #:*table-4-3-scenarios* #:touch-summary #:run-touch-experiment
    #:thesis-rig #:airplane-step-rig #:random-planar-offset #:*thesis-rig*
