@@ -111,17 +111,32 @@ belief and turned by YAW, the held part (if any) in the gripper above it."
            (dolist (d (getf rig :directions)) (both d))))))
     touches))
 
+(defun %reshape-belief (names shapes)
+  "Give the belief objects NAMES their shapes under *SCENE-SHAPES* SHAPES
+(the true world keeps its own), keeping pose, holder and attachment."
+  (let ((scene (let ((*scene-shapes* shapes)) (load-scene))))
+    (dolist (name names)
+      (let ((pose (belief:object-pose name)) (type (belief:object-type name))
+            (parent (belief:object-holder name)) (kind (belief:object-attachment-kind name))
+            (children (belief:object-children name)))
+        (belief:remove-object name)
+        (belief:add-object name type (getf (scene-object scene name) :shape) pose)
+        (when parent (belief:attach-object name parent :kind kind))
+        (dolist (c children) (belief:attach-object c name))))))
+
 (defun touch-trial (&key (scenario :holder-bare) (method :exact) (sensor :ideal) (seed 0)
                          offset (yaw-deg 0d0) yaw (shapes :primitives))
   "One touch trial: the target of SCENARIO truly 20–30 mm off (random
 direction from SEED, or OFFSET (DX . DY) m) from its belief, and turned by
 YAW radians (default: a random sign times a uniform magnitude in
 [YAW-DEG/2, YAW-DEG] degrees); correct the belief with METHOD (see
-*TOUCH-METHODS*).  SHAPES as *SCENE-SHAPES* (:PRIMITIVES :HULLS :MESHES).
+*TOUCH-METHODS*).  SHAPES (as *SCENE-SHAPES*: :PRIMITIVES :HULLS :MESHES) shapes the belief's
+target and held part; the true world has the primitives (nominal surfaces,
+as the real parts), or with :MESHES the same meshes.
 Returns :ERROR-X-MM :ERROR-Y-MM (belief − truth after), :ERROR-YAW-DEG,
 :BEFORE-X-MM :BEFORE-Y-MM :BEFORE-YAW-DEG, :TOUCHES, :MISSED (the plan
 failure's text, or NIL)."
-  (let* ((*scene-shapes* shapes)
+  (let* ((*scene-shapes* (if (eq shapes :meshes) :meshes :primitives))
          (rs (sb-ext:seed-random-state seed))
          (offset (or offset (random-planar-offset rs 0.02d0 0.03d0)))
          (yaw (or yaw (let ((m (* (/ pi 180) yaw-deg (+ 0.5d0 (random 0.5d0 rs)))))
@@ -129,6 +144,8 @@ failure's text, or NIL)."
          (rig (%touch-rig scenario offset :yaw yaw))
          (target (getf rig :target)) (touches 0) (missed nil))
     (with-trial-world (robot belief rig :sensor sensor :seed seed)
+      (unless (eq shapes *scene-shapes*)
+        (%reshape-belief (remove nil (list target (getf rig :held))) shapes))
       (handler-case (setf touches (%touch-with method rig rs))
         (plan-failure (e)
           (setf missed (princ-to-string e))
