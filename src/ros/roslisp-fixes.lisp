@@ -13,6 +13,12 @@
 ;;;;    whether we publish a topic, so our version answers without the lock.
 ;;;; 3. Unsubscribing leaves the topic's callback thread waiting forever:
 ;;;;    see %UNSUBSCRIBE in node.lisp.
+;;;; 4. roslisp leaves Nagle's algorithm on for the sockets it publishes
+;;;;    on: a small message written while the previous one is not yet
+;;;;    acknowledged waits in the kernel for that acknowledgement.  A 1 kHz
+;;;;    sensor topic wants every message on the wire at once, so the
+;;;;    publisher side of every topic connection gets TCP_NODELAY (as
+;;;;    roscpp's tcpNoDelay transport hint does on the subscriber side).
 
 (in-package #:assembly.ros)
 
@@ -40,3 +46,23 @@
         (t (list -1 (format nil "Not a publisher of ~A" topic) nil))))
 
 (setf (fdefinition 'roslisp::|requestTopic|) #'%request-topic)
+
+(defvar *nodelay-failures* 0
+  "How many topic connections refused TCP_NODELAY (they work with Nagle).")
+
+(defun %set-nodelay (socket)
+  "Turn Nagle's algorithm off on SOCKET (an SB-BSD-SOCKETS socket); count a
+refusal instead of failing the connection."
+  (when (typep socket 'sb-bsd-sockets:socket)
+    (handler-case (setf (sb-bsd-sockets:sockopt-tcp-nodelay socket) t)
+      (error () (incf *nodelay-failures*)))))
+
+(defvar *original-handle-topic-connection*
+  (fdefinition 'roslisp::handle-topic-connection)
+  "roslisp's own HANDLE-TOPIC-CONNECTION, wrapped by %HANDLE-TOPIC-CONNECTION.")
+
+(defun %handle-topic-connection (header connection stream)
+  (%set-nodelay connection)
+  (funcall *original-handle-topic-connection* header connection stream))
+
+(setf (fdefinition 'roslisp::handle-topic-connection) #'%handle-topic-connection)

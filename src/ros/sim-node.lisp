@@ -165,6 +165,7 @@ node.  Runs until STOP returns true; starts and stops the node."
     (:fake-wrench-hz :real 0d0)
     (:ft-driver :flag nil) (:in-topic :string "/sim/ft_raw")
     (:bench-publisher :flag nil) (:rate :real 1000d0) (:count :integer 10000)
+    (:stats-file :string nil)
     (:tf-rate :real 50d0))
   "Options of scripts/sim-node (see its header).")
 
@@ -218,7 +219,8 @@ SIGTERM/SIGINT, exit."
     (cond
       ((getf opts :bench-publisher)
        (run-bench-publisher :config (%config-from-options opts "assembly_bench_publisher")
-                            :rate (getf opts :rate) :count (getf opts :count)))
+                            :rate (getf opts :rate) :count (getf opts :count)
+                            :stats-file (getf opts :stats-file)))
       ((getf opts :ft-driver)
         (run-ft-driver :config (%config-from-options opts "assembly_ft_driver")
                        :in-topic (getf opts :in-topic) :stop stop-fn))
@@ -236,30 +238,61 @@ SIGTERM/SIGINT, exit."
             (when fake (bt:join-thread fake))))))
     (sb-ext:exit :code 0 :abort t)))
 
+(defun %gc-counter ()
+  "Count this image's garbage collections from now on: returns a function of
+no arguments giving (values collections gc-run-time-ms) since the call."
+  (let* ((count 0) (hook (lambda () (incf count)))
+         (run0 sb-ext:*gc-run-time*))
+    (push hook sb-ext:*after-gc-hooks*)
+    (lambda ()
+      (values count (/ (* 1000d0 (- sb-ext:*gc-run-time* run0))
+                       internal-time-units-per-second)))))
+
 (defun run-bench-publisher (&key (config (make-ros-config :node-name "assembly_bench_publisher"))
                               (topic (config-value config :wrench-topic))
-                              (rate 1000d0) (count 10000) (connect-timeout 30))
+                              (rate 1000d0) (count 10000) (connect-timeout 30)
+                              stats-file)
   "Publish COUNT WrenchStamped on TOPIC at RATE Hz (header seq 1…COUNT,
-stamped at publication), once a subscriber is connected; then stop.  Paced
-against the monotonic clock, so a late tick is followed by a quick one.
-Used by bench/ros.lisp; returns the number published."
+stamped just before each publish), once a subscriber is connected; then
+stop.  Paced against the monotonic clock, so a late tick is followed by a
+quick one.  When STATS-FILE is given, write there (as a Lisp plist) the
+publisher's own timing: how late each tick started (µs, :LATE-P50 …) and
+how long each ROSLISP:PUBLISH took (µs, :PUBLISH-P50 …), and its GC count
+and time — the part of a latency tail that is the sender's.  Used by
+bench/ros.lisp; returns the number published."
   (setf (sb-ext:bytes-consed-between-gcs) (* 256 1024 1024)) ; fewer GC pauses
   (start-ros :config config :from-parameters nil)
   (unwind-protect
        (let ((pub (roslisp:advertise topic "geometry_msgs/WrenchStamped"))
              (deadline (+ (monotonic-seconds) connect-timeout))
-             (period (/ 1d0 rate)))
+             (period (/ 1d0 rate))
+             (late (make-array count :element-type 'double-float :initial-element 0d0))
+             (took (make-array count :element-type 'double-float :initial-element 0d0)))
          (loop until (or (plusp (roslisp:num-subscribers pub)) (> (monotonic-seconds) deadline))
                do (sleep 0.01))
          (sleep 0.5)                    ; let the subscriber settle
          (let ((next (monotonic-seconds)) (force (make-3d-vector 0.5 -0.25 1))
-               (torque (make-3d-vector 0.01 0.02 0.03)))
+               (torque (make-3d-vector 0.01 0.02 0.03))
+               (gcs (%gc-counter)))
            (loop for i from 1 to count
-                 do (%publish pub (wrench->msg (make-wrench :force force :torque torque)
-                                                      :seq i :stamp (ros-time-now)))
+                 do (let ((t0 (monotonic-seconds)))
+                      (%publish pub (wrench->msg (make-wrench :force force :torque torque)
+                                                 :seq i :stamp (ros-time-now)))
+                      (setf (aref late (1- i)) (* 1d6 (- t0 next))
+                            (aref took (1- i)) (* 1d6 (- (monotonic-seconds) t0))))
                     (incf next period)
                     (let ((wait (- next (monotonic-seconds))))
                       (when (plusp wait) (sleep wait))))
+           (when stats-file
+             (multiple-value-bind (n ms) (funcall gcs)
+               (with-open-file (out stats-file :direction :output :if-exists :supersede)
+                 (with-standard-io-syntax
+                   (prin1 (list :late-p50 (percentile late 50) :late-p99 (percentile late 99)
+                                :late-max (reduce #'max late)
+                                :publish-p50 (percentile took 50) :publish-p99 (percentile took 99)
+                                :publish-max (reduce #'max took)
+                                :gc-count n :gc-ms ms)
+                          out)))))
            (sleep 0.5)
            count))
     (stop-ros)))
