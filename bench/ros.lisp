@@ -61,6 +61,7 @@
                                                        "--count" (princ-to-string count)
                                                        "--stats-file" stats-file)
                                           :name "bench publisher"))
+               (sb-ext:gc :full t)     ; tenure what loading left in the nursery
                (setf gcs (%gc-counter))
                ;; Wait for the whole run (another process: poll).
                (let ((deadline (+ (monotonic-seconds) seconds 60)) (last -1) (still 0))
@@ -72,7 +73,7 @@
                              (when (> (incf still) 20) (return))
                              (setf still 0 last n)))
                        (sleep 0.1)))
-               (multiple-value-bind (lat seqs) (wrench-latencies sub)
+               (multiple-value-bind (lat seqs written) (wrench-latencies sub)
                  (let* ((received (length lat))
                         (unique (length (remove-duplicates (coerce seqs 'list))))
                         (dropped (- count unique))
@@ -81,7 +82,16 @@
                         (p99 (percentile lat 99)) (mx (if (plusp received) (reduce #'max lat) 0))
                         (over (count-if (lambda (l) (> l 2000)) lat))
                         (pstats (%read-stats stats-file))
-                        (load-after (%load-average)))
+                        (load-after (%load-average))
+                        ;; fluent written − publish call returned, per seq: the
+                        ;; delivery alone, without the sender's own delays
+                        (sent (coerce (getf pstats :sent) 'vector))
+                        (after-send (if (= (length sent) count)
+                                        (map 'vector (lambda (s w) (* 1d6 (- w (aref sent (1- s)))))
+                                             seqs written)
+                                        #()))
+                        (as50 (percentile after-send 50)) (as99 (percentile after-send 99))
+                        (asmax (if (plusp (length after-send)) (reduce #'max after-send) 0)))
                    (multiple-value-bind (sub-gcs sub-gc-ms) (funcall gcs)
                    (format t "~&ROS wrench topic -> fluent, ~D msgs at ~,0F Hz over ~,1F s (separate publisher process)~%"
                            count rate seconds)
@@ -92,6 +102,9 @@
                                         ("over 2000 us" ,over)
                                         ("received" ,received) ("dropped" ,dropped)
                                         ("dropped stale" ,(wrench-dropped-stale sub))
+                                        ("after send p50 (us)" ,as50)
+                                        ("after send p99 (us)" ,as99)
+                                        ("after send max (us)" ,asmax)
                                         ("subscriber GCs" ,sub-gcs) ("subscriber GC ms" ,sub-gc-ms)
                                         ("publisher tick late p50 (us)" ,(getf pstats :late-p50 -1))
                                         ("publisher tick late p99 (us)" ,(getf pstats :late-p99 -1))
@@ -117,6 +130,9 @@
                                             :dropped_at_1khz (if (= rate 1000d0) dropped nil)
                                             :dropped dropped :received received :sent count
                                             :rate_hz rate :seconds seconds
+                                            :after_send_latency_us_p50 as50
+                                            :after_send_latency_us_p99 as99
+                                            :after_send_latency_us_max asmax
                                             :subscriber_gc_count sub-gcs :subscriber_gc_ms sub-gc-ms
                                             :publisher_tick_late_us_p50 (getf pstats :late-p50)
                                             :publisher_tick_late_us_p99 (getf pstats :late-p99)

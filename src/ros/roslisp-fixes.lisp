@@ -19,6 +19,12 @@
 ;;;;    sensor topic wants every message on the wire at once, so the
 ;;;;    publisher side of every topic connection gets TCP_NODELAY (as
 ;;;;    roscpp's tcpNoDelay transport hint does on the subscriber side).
+;;;; 5. roslisp hands each received message from the connection's reader
+;;;;    thread through a queue to a second, per-topic callback thread: two
+;;;;    thread wake-ups per message, and on a loaded machine each can wait
+;;;;    a scheduler slice.  For the topics in *DIRECT-DISPATCH-TOPICS* (the
+;;;;    wrench topic: its callback is a few microseconds and never blocks)
+;;;;    the reader thread runs the callbacks itself.
 
 (in-package #:assembly.ros)
 
@@ -66,3 +72,56 @@ refusal instead of failing the connection."
   (funcall *original-handle-topic-connection* header connection stream))
 
 (setf (fdefinition 'roslisp::handle-topic-connection) #'%handle-topic-connection)
+
+(defvar *direct-dispatch-topics* (make-hash-table :test 'equal :synchronized t)
+  "Fully qualified topic names whose callbacks run in the connection's
+reader thread (see %SPAWN-CONNECTION-THREAD).")
+
+(defvar *dispatch-errors* 0
+  "How many errors callbacks of direct-dispatch topics signalled.")
+
+(defun %dispatch (sub lock msg)
+  "Call every callback of the roslisp subscription SUB on MSG under LOCK
+(one callback at a time, as roslisp's callback thread would)."
+  (bt:with-lock-held (lock)
+    (dolist (cb (roslisp::callbacks sub))
+      (handler-case (funcall cb msg)
+        (error (e)
+          (incf *dispatch-errors*)
+          (ignore-errors (log-event :warn "callback on ~A: ~A" msg e)))))))
+
+(defvar *dispatch-locks* (make-hash-table :test 'eq :weakness :key :synchronized t))
+
+(defun %dispatch-lock (sub)
+  (or (gethash sub *dispatch-locks*)
+      (setf (gethash sub *dispatch-locks*) (bt:make-lock "assembly direct dispatch"))))
+
+(defvar *original-spawn-connection-thread*
+  (fdefinition 'roslisp::spawn-connection-thread)
+  "roslisp's own SPAWN-CONNECTION-THREAD, used for every other topic.")
+
+(defun %spawn-connection-thread (hostname port topic stream connection buffer)
+  "roslisp's reader thread for a publisher connection, except that on a
+direct-dispatch topic each message goes straight to the callbacks.  Like
+roslisp's, the thread ends (closing the socket) at the first read error or
+when the node stops, and is recorded in roslisp's thread list (the caller
+holds roslisp's lock)."
+  (let ((sub (gethash topic roslisp::*subscriptions*)))
+    (if (not (and sub (gethash topic *direct-dispatch-topics*)))
+        (funcall *original-spawn-connection-thread* hostname port topic stream connection buffer)
+        (let* ((lock (%dispatch-lock sub))
+               (class (roslisp::get-topic-class-name topic))
+               (thread
+                 (bt:make-thread
+                  (lambda ()
+                    (unwind-protect
+                         (handler-case
+                             (loop while (eq roslisp::*node-status* :running)
+                                   do (dotimes (i 4) (read-byte stream)) ; the length
+                                      (%dispatch sub lock (roslisp-msg-protocol:deserialize class stream)))
+                           (error () nil))
+                      (ignore-errors (sb-bsd-sockets:socket-close connection))))
+                  :name (format nil "roslisp connection (direct) ~A from ~A:~A" topic hostname port))))
+          (push thread roslisp::*deserialization-threads*)))))
+
+(setf (fdefinition 'roslisp::spawn-connection-thread) #'%spawn-connection-thread)

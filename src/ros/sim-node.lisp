@@ -38,6 +38,14 @@
                                 (typep value 'pose) value)
             :held (%safe-pose (lambda () (held-object robot)))))))
 
+(defun %settle-heap ()
+  "One full collection now, at the start of a node's timed work: the code
+and data loaded at start-up sit in the youngest generation, and the first
+collection that copies them pauses the process for tens of milliseconds
+(36 ms measured in the bench publisher) — in the middle of a push, or of a
+sensor stream, if left to chance.  Later nursery collections are short."
+  (sb-ext:gc :full t))
+
 (defun %spawn (name fn)
   (bt:make-thread fn :name name))
 
@@ -94,6 +102,7 @@ so a simulated sensor keeps publishing.  Blocks; starts and stops the node."
            (%serve-zeroing (config-value config :zeroing-service) zeroing
                            (lambda () (zero-wrench-sensor robot)))
            (setf server (start-motion-server (%make-goal-handler robot) :config config))
+           (%settle-heap)
            (push (%spawn "sim node wrench relay (ros)"
                          (lambda () (%wrench-relay (assembly.platform:robot-wrench-fluent robot)
                                                    wpub (config-value config :sensor-frame)
@@ -149,6 +158,7 @@ node.  Runs until STOP returns true; starts and stops the node."
                                                                 (geometry_msgs-msg:header m)))))))))
            (%serve-zeroing (config-value config :zeroing-service) :normal
                            (lambda () (bt:with-lock-held (lock) (setf offset last)) :offset))
+           (%settle-heap)
            (loop until (funcall stop) do (sleep 0.2)))
       (stop-ros))))
 
@@ -257,8 +267,9 @@ stamped just before each publish), once a subscriber is connected; then
 stop.  Paced against the monotonic clock, so a late tick is followed by a
 quick one.  When STATS-FILE is given, write there (as a Lisp plist) the
 publisher's own timing: how late each tick started (µs, :LATE-P50 …) and
-how long each ROSLISP:PUBLISH took (µs, :PUBLISH-P50 …), and its GC count
-and time — the part of a latency tail that is the sender's.  Used by
+how long each ROSLISP:PUBLISH took (µs, :PUBLISH-P50 …), its GC count and
+time, and (:SENT) the ROS time each publish call returned, by seq — the
+part of a latency tail that is the sender's.  Used by
 bench/ros.lisp; returns the number published."
   (setf (sb-ext:bytes-consed-between-gcs) (* 256 1024 1024)) ; fewer GC pauses
   (start-ros :config config :from-parameters nil)
@@ -267,10 +278,12 @@ bench/ros.lisp; returns the number published."
              (deadline (+ (monotonic-seconds) connect-timeout))
              (period (/ 1d0 rate))
              (late (make-array count :element-type 'double-float :initial-element 0d0))
-             (took (make-array count :element-type 'double-float :initial-element 0d0)))
+             (took (make-array count :element-type 'double-float :initial-element 0d0))
+             (sent (make-array count :element-type 'double-float :initial-element 0d0)))
          (loop until (or (plusp (roslisp:num-subscribers pub)) (> (monotonic-seconds) deadline))
                do (sleep 0.01))
          (sleep 0.5)                    ; let the subscriber settle
+         (%settle-heap)
          (let ((next (monotonic-seconds)) (force (make-3d-vector 0.5 -0.25 1))
                (torque (make-3d-vector 0.01 0.02 0.03))
                (gcs (%gc-counter)))
@@ -278,7 +291,8 @@ bench/ros.lisp; returns the number published."
                  do (let ((t0 (monotonic-seconds)))
                       (%publish pub (wrench->msg (make-wrench :force force :torque torque)
                                                  :seq i :stamp (ros-time-now)))
-                      (setf (aref late (1- i)) (* 1d6 (- t0 next))
+                      (setf (aref sent (1- i)) (ros-time-now)
+                            (aref late (1- i)) (* 1d6 (- t0 next))
                             (aref took (1- i)) (* 1d6 (- (monotonic-seconds) t0))))
                     (incf next period)
                     (let ((wait (- next (monotonic-seconds))))
@@ -291,7 +305,8 @@ bench/ros.lisp; returns the number published."
                                 :late-max (reduce #'max late)
                                 :publish-p50 (percentile took 50) :publish-p99 (percentile took 99)
                                 :publish-max (reduce #'max took)
-                                :gc-count n :gc-ms ms)
+                                :gc-count n :gc-ms ms
+                                :sent (coerce sent 'list))
                           out)))))
            (sleep 0.5)
            count))

@@ -19,7 +19,8 @@
    (last-arrival :initform nil :accessor wrench-last-arrival)
    (latencies :initform nil :accessor %latencies)
    (latency-count :initform 0 :accessor %latency-count)
-   (seqs :initform nil :accessor %seqs))
+   (seqs :initform nil :accessor %seqs)
+   (written :initform nil :accessor %written))
   (:documentation "A subscription of a WrenchStamped topic writing to a
 fluent.  Readers: WRENCH-RECEIVED (accepted readings), WRENCH-DROPPED-STALE,
 WRENCH-DROPPED-NON-FINITE, WRENCH-RAW (last raw reading),
@@ -43,8 +44,9 @@ WRENCH-LAST-ARRIVAL (MONOTONIC-SECONDS of the last accepted reading)."))
               (setf (wrench-last-arrival sub) (monotonic-seconds))
               (let ((n (incf (wrench-received sub))) (lat (%latencies sub)))
                 (when (and lat (< (%latency-count sub) (length lat)))
-                  (setf (aref lat (%latency-count sub))
-                        (* 1d6 (- (roslisp:ros-time) (wrench-stamp w)))
+                  (setf (aref (%written sub) (%latency-count sub)) (roslisp:ros-time)
+                        (aref lat (%latency-count sub))
+                        (* 1d6 (- (aref (%written sub) (%latency-count sub)) (wrench-stamp w)))
                         (aref (%seqs sub) (%latency-count sub))
                         (std_msgs-msg:seq (geometry_msgs-msg:header msg)))
                   (incf (%latency-count sub)))
@@ -67,7 +69,11 @@ WRENCH-SUBSCRIBER (stop with STOP-WRENCH-SUBSCRIBER)."
     (when record-latencies
       (setf (%latencies sub) (make-array record-latencies :element-type 'double-float
                                                           :initial-element 0d0)
-            (%seqs sub) (make-array record-latencies :initial-element 0)))
+            (%seqs sub) (make-array record-latencies :initial-element 0)
+            (%written sub) (make-array record-latencies :element-type 'double-float
+                                                        :initial-element 0d0)))
+    ;; its callback is short and never blocks: run it in the reader thread
+    (setf (gethash (roslisp::fully-qualified-name topic) *direct-dispatch-topics*) t)
     (setf (%wrench-sub sub)
           (%subscribe topic "geometry_msgs/WrenchStamped"
                              (lambda (m) (%on-wrench sub m))))
@@ -82,10 +88,12 @@ WRENCH-SUBSCRIBER (stop with STOP-WRENCH-SUBSCRIBER)."
 
 (defun wrench-latencies (sub)
   "The recorded latencies of SUB (µs, a fresh vector) and, as a second
-value, the header seqs of those readings."
+value, the header seqs of those readings, and as a third the ROS times
+(s) at which each was written to the fluent."
   (let ((n (%latency-count sub)))
     (values (subseq (or (%latencies sub) #()) 0 n)
-            (subseq (or (%seqs sub) #()) 0 n))))
+            (subseq (or (%seqs sub) #()) 0 n)
+            (subseq (or (%written sub) #()) 0 n))))
 
 (defun wrench-publisher-connected-p (sub)
   "True while at least one publisher connection of SUB's topic is open.
