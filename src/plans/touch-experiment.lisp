@@ -218,9 +218,12 @@ per-method summaries."
                                 :label "touch" :workers (getf o :workers))))
          (wall (- (monotonic-seconds) t0))
          (json '()))
-    (format t "~&~%Touch (thesis Table 4.3): |belief - truth| after touching, ~(~A~) sensor, ~(~A~) shapes, initial offsets 20-30 mm~@[, yaw ~,1F-~,1F deg~], ~D trials each~%"
-            (getf o :sensor) shapes (and (plusp (getf o :yaw-deg)) (/ (getf o :yaw-deg) 2))
-            (getf o :yaw-deg) (getf o :trials))
+    (format t "~&~%Touch (thesis Table 4.3): |belief - truth| after touching, ~(~A~) sensor, ~(~A~) belief shapes, initial offsets 20-30 mm~A, ~D trials each from seed ~D~%"
+            (getf o :sensor) shapes
+            (if (plusp (getf o :yaw-deg))
+                (format nil ", yaw ~,1F-~,1F deg" (/ (getf o :yaw-deg) 2) (getf o :yaw-deg))
+                "")
+            (getf o :trials) (getf o :seed))
     (format t "~&~24A ~22A ~7A ~7A ~7A ~7A ~8A ~6A ~6A~%" "scenario" "method" "p50 x" "p95 x"
             "p50 y" "p95 y" "p95 yaw" "touch" "missed")
     (dolist (m methods)
