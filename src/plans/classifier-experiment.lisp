@@ -24,8 +24,9 @@ five airplane steps of Fig. 4.2 / Appendix A.")
                               (retare-height 0.002d0) (low-force 1.5d0) (high-force 5d0)
                               (samples 10) (settle 0.2d0))
   "Put the gripper MAGNITUDE metres off its goal in the direction CLASS (plus
-a random sideways JITTER fraction) and push down until contact (2 N).  The
-thesis heuristic classifies one frame of that contact.  The improved
+a random sideways JITTER fraction) and push down as the thesis did: until
+contact (1 N), pressing on to 3 N, settling 0.3 s; the thesis heuristic
+classifies one frame of that contact.  The improved
 classifier then lifts RETARE-HEIGHT, re-tares the sensor in the push pose
 (no bias from the reach or the tare pose), pushes again to LOW-FORCE,
 presses on to HIGH-FORCE (N) and, after SETTLE seconds, takes the centre of
@@ -45,7 +46,8 @@ gripper's true offset), :ESTIMATE (DX . DY), :FZ and :TRACE."
          (rig (if (eq scenario :thesis-box)
                   (thesis-rig target-off)
                   (airplane-step-rig scenario target-off)))
-         (sign (getf rig :contact-sign)))
+         (sign (getf rig :contact-sign))
+         (thesis (%method-defaults :thesis)))
     (with-trial-world (robot belief rig :sensor sensor :seed seed)
       (multiple-value-bind (traj reference) (rig-push-trajectory rig)
         (let ((contact nil) (trace nil) (result (list :true class :offset gripper-off)))
@@ -59,13 +61,15 @@ gripper's true offset), :ESTIMATE (DX . DY), :FZ and :TRACE."
                                               (sensor-frame-pose robot))))
             (reach (first traj) :collision-mode :allow-all)
             (tare-sensor :robot robot)
-            (setf contact (contact-on (rest traj) 2d0))
+            ;; the thesis' push: contact at 1 N, press on to 3 N (listing 8)
+            (setf contact (contact-on (rest traj) (getf thesis :trigger)))
             (when (null contact)
               (return-from classifier-trial
                 (list* :contact nil :heuristic nil :cop nil :trace nil result)))
+            (press-until (%below traj (z (origin contact))) (getf thesis :press))
             (when record-trace
               (setf trace (%record-trace (robot-wrench-fluent robot) robot 0.5d0)))
-            (robot-sleep robot 0.3d0)
+            (robot-sleep robot (getf thesis :settle))
             ;; the thesis read one frame's torques about the sensor (listing
             ;; 4); the same frame about the expected contact is shown beside
             (let* ((r (ref))
