@@ -50,7 +50,8 @@ at its believed pose; call THUNK with the robot and the belief bound to
            (funcall thunk robot belief))))
      :sensor sensor :seed seed :scene (getf rig :objects)
      :gripper-pose (or grasp-tool (getf rig :gripper-pose))
-     :max-speed (getf rig :max-speed 0.05d0) :reach (getf rig :reach 1.3d0))))
+     :max-speed (getf rig :max-speed 0.05d0) :reach (getf rig :reach 1.3d0)
+     :physics-rate (getf rig :physics-rate 1000))))
 
 (defmacro with-trial-world ((robot belief rig &rest keys) &body body)
   "Run BODY with ROBOT and BELIEF bound to a fresh trial world for RIG (see

@@ -61,7 +61,7 @@ voters, trajectories) need no robot.")
    #:run-classifier-trials #:classifier-summary #:print-classifier-table #:classifier-figures #:classifier-json
    #:*classifier-scenarios* #:*touch-scenarios* #:*touch-methods*
    #:*table-4-3-scenarios* #:touch-summary #:run-touch-experiment
-   #:thesis-rig #:airplane-step-rig #:random-planar-offset #:*thesis-rig*
+   #:thesis-rig #:airplane-step-rig #:random-planar-offset #:*thesis-rig* #:*thesis-rig-physics-rate*
    #:call-with-trial-robot
    #:plot-offsets-by-pushes #:plot-adjustment-path #:plot-confusion-matrix
    #:plot-force-traces #:run-gnuplot #:gnuplot-failed #:*gnuplot*

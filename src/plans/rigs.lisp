@@ -34,6 +34,14 @@ angle (thesis §4.1.1), as (DX . DY)."
 whose cavity leaves 6 cm per side (a 0.1 m step always lands within), target
 offsets of 0.3–1.2 m at a random angle, adjustments of 0.1 m.")
 
+(defparameter *thesis-rig-physics-rate* 500
+  "Physics steps per simulated second for the metre-scale rig (the airplane
+rigs keep the sim's 1 kHz).  Half the sim's default: the rig's motions and
+contacts are a hundred times larger, two steps per 4 ms control period
+still resolve them, and the same trials give the same outcomes (seeds
+101-120, thesis method: 20/20 with 27.05 mean pushes at 1 kHz, 20/20 with
+27.00 at 500 Hz) in about half the wall time.")
+
 (defun thesis-rig (offset)
   "The thesis rig with the target truly at OFFSET (DX . DY) from the origin,
 where the plan believes it is not: the gripper holds the hollow box above
@@ -62,6 +70,7 @@ at X=0, Y=0')."
             :clearance (/ (- cavity sx) 2) :contact-sign 1 :lift lift :step step
             :seat-tolerance 0.05d0 :search-radius 1.5d0 :true-offset offset
             :max-speed 0.5d0 :reach 4d0 :hop 0.12d0 :max-step 0.25d0
+            :physics-rate *thesis-rig-physics-rate*
             ;; seated: the rim well round the box (thesis: "when the rim is
             ;; around the box, it succeeds")
             :seated-z 0.05d0))))
