@@ -17,20 +17,22 @@
     ;; bottom 5 mm above the board
     (:holder-with-chassis :target :horizontal-holder :held :chassis
      :height 0.043d0 :directions (:+x :-y) :yaw nil)
-    ;; (3): bare fingertips touch the bottom-wing on its holder
-    (:bottom-wing-bare :target :bottom-wing :height 0.023d0 :directions (:+x :-y)
+    ;; (3): bare fingertips touch the bottom-wing on its holder from the
+    ;; left and the front
+    (:bottom-wing-bare :target :bottom-wing :height 0.023d0 :directions (:-y :+x)
      :yaw (:+x 0.06d0))
-    ;; (4): bare fingertips touch the chassis seated on the horizontal holder
+    ;; (4): bare fingertips touch the chassis seated on the horizontal
+    ;; holder from the left (its long side) and the front (its 30 mm rear)
     (:chassis-on-holder-bare :target :chassis :on :chassis-on-holder :height 0.06d0
-     :directions (:+x :-y) :yaw (:-y 0.05d0))
+     :directions (:-y :+x) :yaw (:-y 0.05d0))
     ;; not in Table 4.3: the holder's base block with bare fingertips
     (:holder-bare :target :horizontal-holder :height 0.03d0 :directions (:+x :+y)
      :yaw (:+x 0.015d0)))
   "Touch scenarios: (NAME :TARGET object :HELD part-in-the-gripper-or-NIL
 :ON step-that-seats-the-target :HEIGHT tool-z :DIRECTIONS (first-axis
-second-axis) :YAW (direction spread) or NIL).  The first four are thesis
-§4.2.2's tests (1)–(4) (front = :+X, left = :-Y, §3.3.2); Table 4.3
-measured (1) and (2).  :YAW is the face TOUCH-YAW uses (a long flat face,
+second-axis), in the thesis' order :YAW (direction spread) or NIL).  The
+first four are thesis §4.2.2's tests (1)–(4) (front = :+X, left = :-Y,
+§3.3.2); Table 4.3 measured (1) and (2).  :YAW is the face TOUCH-YAW uses (a long flat face,
 bare fingertips only: a held part meets a turned face at a corner).")
 
 (defparameter *table-4-3-scenarios*
