@@ -137,3 +137,32 @@ tx ty tz) already averaged over contacts, one panel per offset with forces
                      (list "unset multiplot"))))
     (run-gnuplot gp)
     png))
+
+(defun plot-touch-residuals (results methods directory &key (name "table-4-3-touch-residuals")
+                                                            (title "Belief - truth after touching (cf. thesis Table 4.3)"))
+  "Table 4.3 as a figure: each touch trial's residual (plist :ERROR-X-MM
+:ERROR-Y-MM, with :METHOD) as a point, one colour per method of METHODS,
+with the ±0.5 mm target square; the untouched offsets are left out (they
+are 20–30 mm).  Returns the PNG path."
+  (multiple-value-bind (dat gp png) (%figure-paths directory name)
+    (let ((shown (remove :none methods)))
+      (%write-lines dat
+                    (loop for m in shown
+                          append (append (list (format nil "# ~(~A~): x_mm y_mm" m))
+                                         (loop for r in results
+                                               when (eq (getf r :method) m)
+                                                 collect (format nil "~,4F ~,4F" (getf r :error-x-mm)
+                                                                 (getf r :error-y-mm)))
+                                         (list "" ""))))
+      (%write-lines gp
+                    (list "set terminal png size 800,800"
+                          (format nil "set output '~A'" (file-namestring png))
+                          (format nil "set title '~A'" title)
+                          "set xlabel 'x residual (mm)'; set ylabel 'y residual (mm)'; set size square; set grid"
+                          "set object 1 rect from -0.5,-0.5 to 0.5,0.5 fs empty border lc rgb 'red'"
+                          (format nil "plot ~{~A~^, ~}"
+                                  (loop for m in shown for i from 0
+                                        collect (format nil "'~A' index ~D using 1:2 with points pt 7 ps 0.8 title '~(~A~)'"
+                                                        (file-namestring dat) i m))))))
+    (run-gnuplot gp)
+    png))

@@ -64,7 +64,7 @@ voters, trajectories) need no robot.")
    #:thesis-rig #:airplane-step-rig #:random-planar-offset #:*thesis-rig* #:*thesis-rig-physics-rate*
    #:call-with-trial-robot
    #:plot-offsets-by-pushes #:plot-adjustment-path #:plot-confusion-matrix
-   #:plot-force-traces #:run-gnuplot #:gnuplot-failed #:*gnuplot*
+   #:plot-force-traces #:plot-touch-residuals #:run-gnuplot #:gnuplot-failed #:*gnuplot*
    ;; the assembly and the scripts
    #:assemble-airplane #:assemble-step #:assemble-main #:experiment-main #:run-script
    ;; bracketing step search (centre-of-pressure method)

@@ -167,13 +167,15 @@ failure's text, or NIL)."
   '((:trials :integer 30) (:seed :integer 1) (:sensor ("ideal" "realistic") :realistic)
     (:scenario :string "table-4-3") (:method :string "all") (:yaw-deg :real 0d0)
     (:shapes ("primitives" "hulls") :hulls) (:meshes :flag nil)
-    (:json :string nil) (:log :string nil) (:workers :integer 2))
+    (:json :string nil) (:log :string nil) (:workers :integer 2)
+    (:figures :string "results/") (:no-figures :flag nil))
   "Options of scripts/experiment touch (--trials per scenario and method).
 --scenario table-4-3 (the thesis' four), all, or one name; --method all or
 one of *TOUCH-METHODS*; --yaw-deg D gives every target a yaw error of
 D/2–D degrees; --shapes hulls (default: margins outside, as on the
 thesis' meshes) or primitives; --meshes uses the STL meshes for the parts
-that name one.")
+that name one; the residual figure goes to --figures (default results/)
+unless --no-figures.")
 
 (defun %pick (name all &key (what "scenario") aliases)
   (cond ((string-equal name "all") all)
@@ -239,6 +241,14 @@ per-method summaries."
                     (if rs (/ (reduce #'+ rs :key (lambda (r) (getf r :touches))) (float (length rs) 1d0)) 0d0) (getf s :missed))
             (push (list* :method m :scenario sc s) json)))
         (push (list* :method m :scenario "all" (touch-summary all)) json)))
+    (unless (getf o :no-figures)
+      (handler-case
+          (format t "~&figure: ~A~%"
+                  (enough-namestring
+                   (plot-touch-residuals results methods (uiop:ensure-directory-pathname (getf o :figures))
+                                         :name (format nil "table-4-3-touch-~(~A~)-~(~A~)~:[~;-yaw~]"
+                                                       (getf o :sensor) shapes (plusp (getf o :yaw-deg))))))
+        (gnuplot-failed (e) (format *error-output* "~&warning: ~A~%" e))))
     (format t "~&thesis, real robot (Table 4.3): (1) without 26-32 / 8-12 mm, with 0-3 / 2-5 mm; (2) without 15-20 / 6-8 mm, with 0-3 / 1-4 mm~%")
     (let ((per-method (remove "all" json :key (lambda (j) (getf j :scenario)) :test-not #'equal)))
       (when (getf o :json)
