@@ -149,7 +149,8 @@
           (when sub (stop-wrench-subscriber sub))
           (stop-ros)
           (ignore-errors (delete-file stats-file))
-          (stop-master master))))))
+          (stop-master master)
+          (remove-ros-scratch-directory))))))
 
 (let ((opts (parse-command-line (script-args)
                                 '((:json :string nil) (:rate :real 1000d0) (:seconds :real 10d0)))))

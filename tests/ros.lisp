@@ -189,6 +189,8 @@ another process)."
       ;; anything else this test started (say, a master a timeout interrupted
       ;; before the test could record it)
       (dolist (c (set-difference (live-children) before)) (stop-child-process c))
+      ;; the masters' ROS_HOME / log folders and the sim nodes' logs
+      (remove-ros-scratch-directory)
       (label-roslisp-threads))))
 
 (defmacro with-ros-world ((spawn) &body body)
@@ -487,3 +489,154 @@ given command-line strings (stopped by pid afterwards)."
                          "still moving: ~,2F mm in 0.2 s" (* 1000 (pose-distance p1 p2)))
                      (is (> (pose-distance p2 goal) 0.1d0))))))
           (close-ros-robot robot))))))
+
+(defun %push-motion (goal)
+  (assembly.designators:make-designator
+   :motion `((:type :pushing) (:poses (,goal)) (:collision-mode :allow-all))))
+
+(defun %start-wrench-thread (topic hz)
+  "Publish a zero wrench on TOPIC at HZ from a new thread until the returned
+stop function is called; that function joins the thread and returns the
+MONOTONIC-SECONDS of the last publish."
+  (let* ((pub (roslisp:advertise topic "geometry_msgs/WrenchStamped"))
+         (stop nil) (last nil)
+         (th (bt:make-thread
+              (lambda ()
+                (let ((next (monotonic-seconds)) (period (/ 1d0 hz)))
+                  (loop until stop
+                        do (assembly.ros::%publish
+                            pub (wrench->msg (make-wrench :stamp (ros-time-now))))
+                           (setf last (monotonic-seconds))
+                           (incf next period)
+                           ;; pacing a sensor, not waiting for another thread
+                           (let ((wait (- next (monotonic-seconds))))
+                             (when (plusp wait) (sleep wait))))))
+              :name "test wrench publisher")))
+    (lambda () (setf stop t) (bt:join-thread th) last)))
+
+(test ros.silent-sensor-fails-the-push-within-the-jitter-sized-limit
+  ;; The driver (sim node) stays up and so does the wrench publisher's
+  ;; connection (a thread here), but the sensor falls silent mid-push: the
+  ;; push fails once SILENCE-LIMIT (gate + slack from the observed
+  ;; inter-arrival jitter) is over, not after the fixed gate + 0.1 s.  A
+  ;; short push before it, with the sensor alive, must succeed.
+  (with-timeout-and-leak-check (90)
+    (with-ros-world (spawn)
+      (funcall spawn "--robot" "sim" "--wrench-topic" "/sim/ft_raw" "--zeroing" "absent"
+               "--tf-rate" "100" "--node-name" "sim_silent")
+      (let* ((topic "/test/silent/wrench")
+             (stop-sensor (%start-wrench-thread topic 100))
+             (robot (make-ros-robot :config (%config :wrench-topic topic)))
+             (sub (ros-robot-wrench robot))
+             (outcome nil) (t-fail nil) (limit nil) (t-last nil))
+        (unwind-protect
+             (progn
+               (is (%wait-for-driver robot :timeout 60) "the sim node did not come up")
+               (is (%poll-until (lambda () (> (wrench-received sub) 150)) 10))
+               (let ((start (measured-gripper-pose robot)))
+                 ;; a normal push (2 cm, 0.4 s) with the sensor alive succeeds
+                 (is (eq :finished
+                         (handler-case (progn (assembly.designators:pm-execute
+                                               robot (%push-motion (translate-pose start :x 0.02d0)))
+                                              :finished)
+                           (serious-condition (c) c))))
+                 (let* ((goal (translate-pose (measured-gripper-pose robot) :x 0.2d0))
+                        (worker (bt:make-thread
+                                 (lambda ()
+                                   (handler-case
+                                       (progn (assembly.designators:pm-execute robot (%push-motion goal))
+                                              (setf outcome :finished))
+                                     (serious-condition (c) (setf outcome c)))
+                                   (setf t-fail (monotonic-seconds)))
+                                 :name "push worker")))
+                   (is (%poll-until (lambda () (let ((p (%pose-now robot)))
+                                                 (and p (> (pose-distance start p) 0.03d0))))
+                                    10)
+                       "the push did not start")
+                   (setf limit (silence-limit robot)
+                         t-last (funcall stop-sensor)
+                         stop-sensor nil)
+                   (bt:join-thread worker)
+                   (let ((silence (- t-fail t-last))
+                         (old (+ (* 2 (config-value (ros-robot-config robot) :sensor-period))
+                                 (config-value (ros-robot-config robot) :silence-slack))))
+                     (format t "~&    [silent sensor: push failed ~,1F ms after the last reading; limit ~,1F ms (max gap ~,1F ms); fixed bound was ~,1F ms]~%"
+                             (* 1000 silence) (* 1000 limit)
+                             (* 1000 (or (wrench-max-recent-gap sub) 0)) (* 1000 old))
+                     (is (typep outcome 'wrench-stream-lost) "the push ended with ~S" outcome)
+                     (is (wrench-publisher-connected-p sub) "the publisher should still be connected")
+                     (is (>= silence (* 0.9d0 limit)) "failed ~,1F ms into a ~,1F ms limit"
+                         (* 1000 silence) (* 1000 limit))
+                     ;; limit + the watchdog's wake-up and the cancel, on a shared machine
+                     (is (<= silence (+ limit 0.02d0)) "failed only ~,1F ms after the last reading (limit ~,1F ms)"
+                         (* 1000 silence) (* 1000 limit))
+                     (is (<= limit old)))
+                   ;; the gripper stops
+                   (is (%wait-tf-messages robot 10))
+                   (let ((p1 (%pose-now robot)))
+                     (is (%wait-tf-messages robot 20))
+                     (is (< (pose-distance p1 (%pose-now robot)) 0.0005d0) "still moving")))))
+          (when stop-sensor (funcall stop-sensor))
+          (close-ros-robot robot)
+          (ignore-errors (roslisp:unadvertise topic)))))))
+
+(test ros.grasp-and-release-over-ros
+  ;; The motion protocol's grasping and releasing against the simulated
+  ;; robot in another process: reach next to the block, grasp it, lift it
+  ;; (the detected block moves with the gripper), release it; a grasp out
+  ;; of reach and a release of the wrong object are failures the driver
+  ;; reports (ABORTED), not silence.
+  (with-timeout-and-leak-check (90)
+    (with-ros-world (spawn)
+      (funcall spawn "--scene" "touch-block" "--tf-rate" "100" "--real-time-factor" "2"
+               "--node-name" "sim_grasp")
+      (let ((robot (make-ros-robot :config (%config))))
+        (flet ((motion (&rest props) (assembly.designators:make-designator :motion props))
+               (detect () (assembly.designators:pm-execute
+                           robot (assembly.designators:make-designator
+                                  :motion '((:type :detecting) (:object :block))))))
+          (unwind-protect
+               (progn
+                 (is (%wait-for-driver robot :timeout 60) "the sim node did not come up")
+                 (let* ((block0 (detect))
+                        (down (axis-angle->quaternion (v 1 0 0) pi)) ; tool z down
+                        (above (make-pose (v (x (origin block0)) (y (origin block0)) 0.08d0) down))
+                        (lifted (translate-pose above :z 0.1d0)))
+                   (is (typep block0 'pose))
+                   ;; out of reach: the driver aborts the grasp
+                   (signals motion-goal-failed
+                     (assembly.designators:pm-execute robot (motion '(:type :grasping) '(:object :block))))
+                   (is (null (assembly.platform:held-object robot)))
+                   (assembly.designators:pm-execute robot (motion '(:type :opening-gripper)))
+                   (assembly.designators:pm-execute
+                    robot (motion '(:type :reaching) `(:poses (,above)) '(:collision-mode :allow-all)))
+                   (assembly.designators:pm-execute robot (motion '(:type :grasping) '(:object :block)))
+                   (is (eq :block (assembly.platform:held-object robot)) "held ~S" (assembly.platform:held-object robot))
+                   (assembly.designators:pm-execute
+                    robot (motion '(:type :reaching) `(:poses (,lifted)) '(:collision-mode :allow-all)))
+                   (let ((block1 (detect)))
+                     (format t "~&    [grasp over ROS: block z ~,1F mm -> ~,1F mm after a 100 mm lift]~%"
+                             (* 1000 (z (origin block0))) (* 1000 (z (origin block1))))
+                     (is (approx= 0.1d0 (- (z (origin block1)) (z (origin block0))) 0.01d0)))
+                   ;; releasing another object than the held one is refused
+                   (signals motion-goal-failed
+                     (assembly.designators:pm-execute robot (motion '(:type :releasing) '(:object :wing))))
+                   (is (eq :block (assembly.platform:held-object robot)))
+                   (assembly.designators:pm-execute robot (motion '(:type :releasing) '(:object :block)))
+                   (is (null (assembly.platform:held-object robot)))
+                   ;; let go: the gripper moves away, the block does not follow
+                   (assembly.designators:pm-execute
+                    robot (motion '(:type :reaching) `(:poses (,(translate-pose lifted :z 0.1d0)))
+                                  '(:collision-mode :allow-all)))
+                   (let ((block2 (detect)))
+                     (is (< (z (origin block2)) (+ (z (origin block1)) 0.05d0))))))
+            (close-ros-robot robot)))))))
+
+(test ros.tests-leave-no-scratch-folders
+  ;; Every integration test removes its masters' ROS_HOME / log folder.
+  (with-ros-world (spawn)
+    (is (probe-file *ros-scratch-directory*)))
+  (is (null *ros-scratch-directory*))
+  (is (null (directory (format nil "~Aassembly-ros-~D-*/"
+                               (or (sb-ext:posix-getenv "TMPDIR") "/tmp/")
+                               (sb-posix:getpid))))))

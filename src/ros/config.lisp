@@ -14,7 +14,7 @@
     :max-wrench-age 0.1d0           ; s; older readings are dropped
     :sensor-period 0.01d0           ; s between wrench readings (100 Hz)
     :gate-periods 2                 ; a lost publisher fails a guarded motion within this
-    :silence-slack 0.1d0            ; s added to the gate for a connected but silent sensor
+    :silence-slack 0.1d0            ; s: most a silent sensor gets beyond the gate (see SILENCE-LIMIT)
     :map-frame "map"
     :tool-frame "tool_frame"        ; between the fingertips, z out of the gripper
     :sensor-frame "ft_sensor"

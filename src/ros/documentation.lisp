@@ -42,6 +42,7 @@
         (wrench-dropped-non-finite "How many readings were dropped for NaN or infinite values.")
         (wrench-raw "The last accepted raw (uncompensated) WRENCH, or NIL.")
         (wrench-last-arrival "MONOTONIC-SECONDS when the last reading was accepted, or NIL.")
+        (wrench-connections-closed "How many publisher connections of a WRENCH-SUBSCRIBER ended.")
         (master-unreachable-uri "The master URI (a string) that did not answer.")
         (master-unreachable-reason "Why: the socket or RPC error, as a string.")
         (ros-connection-lost-what "What was lost, a human-readable string.")

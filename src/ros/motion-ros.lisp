@@ -114,6 +114,12 @@ ABORTED, REJECTED and unrequested PREEMPTED results."
              result))
       (unless finished (cancel-motion-goal client id)))))
 
+(defun wake-motion-client (client)
+  "Wake every thread of CLIENT waiting in SEND-MOTION-GOAL, so it runs its
+watchdog now.  Any thread may call it; does not block for long."
+  (bt:with-lock-held ((%mc-lock client))
+    (sb-thread:condition-broadcast (%mc-cv client))))
+
 (defun close-motion-client (client)
   "Unsubscribe CLIENT from results.  Goals it still waits for time out."
   (%unsubscribe (%result-sub client))

@@ -32,6 +32,7 @@ section assembly.ros.")
    #:child-process-pid #:child-process-alive-p #:kill-child-process #:live-children
    #:start-master #:stop-master #:master-uri-for-port #:master-alive-p
    #:wait-for-master #:with-master #:*ros-scratch-directory*
+   #:remove-ros-scratch-directory
    ;; the node in this process
    #:ros-config #:make-ros-config #:ros-config-p #:config-value #:config-from-parameters
    #:start-ros #:stop-ros #:ros-running-p #:*master-connected-fluent*
@@ -48,7 +49,8 @@ section assembly.ros.")
    ;; wrench
    #:wrench-subscriber #:start-wrench-subscriber #:stop-wrench-subscriber
    #:wrench-received #:wrench-dropped-stale #:wrench-dropped-non-finite
-   #:wrench-last-arrival #:wrench-raw #:wrench-latencies #:wrench-publisher-connected-p
+   #:wrench-last-arrival #:wrench-max-recent-gap #:wrench-connections-closed
+   #:wrench-input-pending-p #:silence-limit #:wake-motion-client #:wrench-raw #:wrench-latencies #:wrench-publisher-connected-p
    #:wrench-subscriber-topic #:wrench-subscriber-fluent
    ;; zeroing
    #:zero-over-ros

@@ -103,6 +103,8 @@ Idempotent."
   (dolist (c (bt:with-lock-held (*children-lock*) (copy-list *children*)))
     (ignore-errors (stop-child-process c :grace 1))))
 
+;; hooks run first-in-list first: stop the children, then delete their folder
+(pushnew 'remove-ros-scratch-directory sb-ext:*exit-hooks*)
 (pushnew '%stop-all-children sb-ext:*exit-hooks*)
 
 ;;; A private master.
@@ -133,6 +135,19 @@ running node; returns within the socket's connect time."
                                           (sb-posix:getpid) (random 1000000
                                                                     (make-random-state t))))))))
     (ensure-directories-exist (merge-pathnames (format nil "~A/" name) base))))
+
+(defun remove-ros-scratch-directory ()
+  "Delete *ROS-SCRATCH-DIRECTORY* (the masters' ROS_HOME and log folders,
+and whatever else was put there) when START-MASTER created it — a folder
+named assembly-ros-… — and forget it, so the next master gets a fresh one.
+Stop the processes writing there first.  Returns the deleted pathname or NIL."
+  (let ((dir *ros-scratch-directory*))
+    (when (and dir
+               (let ((leaf (car (last (pathname-directory dir)))))
+                 (and (stringp leaf) (uiop:string-prefix-p "assembly-ros-" leaf))))
+      (setf *ros-scratch-directory* nil)
+      (ignore-errors (uiop:delete-directory-tree dir :validate t :if-does-not-exist :ignore))
+      dir)))
 
 (defun start-master (&key (port (free-port)) (timeout 15))
   "Start a ROS master (rosmaster --core) on PORT with its own ROS_HOME and

@@ -48,32 +48,47 @@ Returns a ROS-ROBOT."
   (let ((c (ros-robot-config robot)))
     (* (config-value c :gate-periods) (config-value c :sensor-period))))
 
-(defun %silence-limit (robot)
-  (+ (%gate-time robot) (config-value (ros-robot-config robot) :silence-slack)))
+(defun silence-limit (robot)
+  "How long (s) the wrench stream of the ROS-ROBOT ROBOT may be silent
+before a guarded motion fails: the gate (:GATE-PERIODS × :SENSOR-PERIOD)
+plus a slack sized from the delivery jitter observed just now — twice the
+excess of the longest recent inter-arrival gap over the period, at least
+one period, at most :SILENCE-SLACK (also used before any reading came)."
+  (let* ((c (ros-robot-config robot))
+         (period (config-value c :sensor-period))
+         (cap (config-value c :silence-slack))
+         (gap (wrench-max-recent-gap (ros-robot-wrench robot))))
+    (+ (%gate-time robot)
+       (if gap (min cap (max period (* 2 (- gap period)))) cap))))
 
 (defun %watchdog (robot guarded)
   "A watchdog for SEND-MOTION-GOAL: fail when the master is gone, and for a
 GUARDED motion when the wrench publisher's connection closed (a dead
-driver: noticed within a check period) or the wrench fluent was silent for
-the gate time plus the slack allowed for delivery jitter (a live driver
-with a dead sensor)."
+driver: the reader thread's end wakes the waiting client, see
+PM-EXECUTE) or the wrench fluent was silent for longer than SILENCE-LIMIT
+(a live driver with a dead sensor).  Silence while unread readings wait in
+the socket is this process being late, not the sensor: it fails only once
+the gate plus the full :SILENCE-SLACK is over.  Returns the seconds until
+it wants to run again."
   (let* ((sub (ros-robot-wrench robot))
-         (limit (%silence-limit robot))
+         (hard (+ (%gate-time robot) (config-value (ros-robot-config robot) :silence-slack)))
          (fluent (wrench-subscriber-fluent sub))
          (was-connected (and guarded (wrench-publisher-connected-p sub))))
     (lambda ()
       (unless (value *master-connected-fluent*)
         (error 'ros-connection-lost :what "the ROS master stopped answering"))
       (when guarded
-        (let ((age (assembly.fluents:fluent-last-pulse-age fluent)))
+        (let ((age (assembly.fluents:fluent-last-pulse-age fluent))
+              (limit (silence-limit robot)))
           (when (and was-connected (not (wrench-publisher-connected-p sub)))
             (error 'wrench-stream-lost
                    :what (format nil "the publisher of ~A disconnected" (wrench-subscriber-topic sub))
                    :silence (or age 0d0) :fluent fluent :within (%gate-time robot)))
-          (when (or (null age) (> age limit))
-            (error 'wrench-stream-lost :what (format nil "nothing on ~A" (wrench-subscriber-topic sub))
-                                       :silence (or age limit) :fluent fluent :within limit))
-          nil)))))
+          (cond ((and age (<= age limit)) (- limit age))
+                ((and age (< age hard) (wrench-input-pending-p sub)) 0.001d0)
+                (t (error 'wrench-stream-lost
+                          :what (format nil "nothing on ~A" (wrench-subscriber-topic sub))
+                          :silence (or age limit) :fluent fluent :within limit))))))))
 
 (defun %prop (motion key)
   (assembly.designators:desig-prop-value motion key))
@@ -97,8 +112,9 @@ with a dead sensor)."
   "Send MOTION to the driver and block until it is done.  Pushing motions
 are gated on the wrench stream: FL-GATE before, and the motion is cancelled
 and WRENCH-STREAM-LOST (a FLUENT-INACTIVE) signalled when the publisher's
-connection closes (within GATE-PERIODS sensor periods) or no reading came
-for GATE-PERIODS sensor periods plus SILENCE-SLACK.  Any motion fails with ROS-CONNECTION-LOST
+connection closes (the reader thread's end wakes this thread) or no
+reading came for SILENCE-LIMIT (the gate plus a slack sized from the
+observed jitter).  Any motion fails with ROS-CONNECTION-LOST
 when the master goes away.  Evaporating the calling task cancels the goal
 (the driver stops where it is).  Returns the detected pose for :DETECTING,
 else MOTION."
@@ -106,17 +122,23 @@ else MOTION."
          (goal (motion->goal motion :frame (config-value config :map-frame)))
          (guarded (eq (motion-goal-motion goal) :pushing))
          (fluent (wrench-subscriber-fluent (ros-robot-wrench robot))))
-    (when guarded (assembly.fluents:fl-gate fluent :within (%silence-limit robot)))
+    (when guarded (assembly.fluents:fl-gate fluent :within (silence-limit robot)))
     (when (motion-goal-poses goal)
       (ignore-errors (publish-goal-poses (%ros-markers robot) (motion-goal-poses goal)))
       (setf (%commanded robot) (car (last (motion-goal-poses goal)))))
-    (let ((result (send-motion-goal (%ros-client robot) goal
-                                    :timeout (config-value config :motion-timeout)
-                                    :watchdog (%watchdog robot guarded)
-                                    ;; polls a local socket flag: cheap
-                                    :check-period (if guarded
-                                                      (min 0.005d0 (/ (%gate-time robot) 4))
-                                                      0.05d0))))
+    (let* ((client (%ros-client robot))
+           ;; a closed wrench connection wakes the waiting client at once
+           (wake (and guarded
+                      (%add-wrench-listener (ros-robot-wrench robot)
+                                            (lambda () (wake-motion-client client)))))
+           (result (unwind-protect
+                        (send-motion-goal client goal
+                                          :timeout (config-value config :motion-timeout)
+                                          :watchdog (%watchdog robot guarded)
+                                          :check-period (if guarded
+                                                            (/ (%gate-time robot) 2)
+                                                            0.05d0))
+                     (when wake (%remove-wrench-listener (ros-robot-wrench robot) wake)))))
       (setf (%held robot) (motion-result-held result))
       (if (eq (motion-goal-motion goal) :detecting)
           (motion-result-detected-pose result)

@@ -24,7 +24,9 @@
 ;;;;    thread wake-ups per message, and on a loaded machine each can wait
 ;;;;    a scheduler slice.  For the topics in *DIRECT-DISPATCH-TOPICS* (the
 ;;;;    wrench topic: its callback is a few microseconds and never blocks)
-;;;;    the reader thread runs the callbacks itself.
+;;;;    the reader thread runs the callbacks itself, and when it ends (the
+;;;;    publisher went away) it calls the topic's *CONNECTION-CLOSED-HOOKS*
+;;;;    at once, so a guarded motion need not poll for a dead driver.
 
 (in-package #:assembly.ros)
 
@@ -77,6 +79,15 @@ refusal instead of failing the connection."
   "Fully qualified topic names whose callbacks run in the connection's
 reader thread (see %SPAWN-CONNECTION-THREAD).")
 
+(defvar *connection-closed-hooks* (make-hash-table :test 'equal :synchronized t)
+  "Fully qualified topic name → functions of no arguments called (in the
+reader thread, after its socket is closed) when a publisher connection of a
+direct-dispatch topic ends.  They must be short and must not signal.")
+
+(defun %run-closed-hooks (topic)
+  (dolist (fn (gethash topic *connection-closed-hooks*))
+    (ignore-errors (funcall fn))))
+
 (defvar *dispatch-errors* 0
   "How many errors callbacks of direct-dispatch topics signalled.")
 
@@ -120,7 +131,8 @@ holds roslisp's lock)."
                                    do (dotimes (i 4) (read-byte stream)) ; the length
                                       (%dispatch sub lock (roslisp-msg-protocol:deserialize class stream)))
                            (error () nil))
-                      (ignore-errors (sb-bsd-sockets:socket-close connection))))
+                      (ignore-errors (sb-bsd-sockets:socket-close connection))
+                      (%run-closed-hooks topic)))
                   :name (format nil "roslisp connection (direct) ~A from ~A:~A" topic hostname port))))
           (push thread roslisp::*deserialization-threads*)))))
 

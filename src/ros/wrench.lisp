@@ -6,6 +6,10 @@
 
 (in-package #:assembly.ros)
 
+(defconstant +gap-window+ 128
+  "How many recent inter-arrival gaps a wrench subscriber keeps for its
+jitter estimate (WRENCH-MAX-RECENT-GAP).")
+
 (defclass wrench-subscriber ()
   ((topic :initarg :topic :reader wrench-subscriber-topic)
    (fluent :initarg :fluent :reader wrench-subscriber-fluent)
@@ -20,11 +24,50 @@
    (latencies :initform nil :accessor %latencies)
    (latency-count :initform 0 :accessor %latency-count)
    (seqs :initform nil :accessor %seqs)
-   (written :initform nil :accessor %written))
+   (written :initform nil :accessor %written)
+   (gaps :initform (make-array +gap-window+ :element-type 'double-float
+                                            :initial-element 0d0)
+         :reader %gaps)
+   (gap-count :initform 0 :accessor %gap-count)
+   (closed :initform 0 :accessor wrench-connections-closed)
+   (listeners :initform '() :accessor %listeners)
+   (lock :initform (bt:make-lock "wrench subscriber") :reader %ws-lock)
+   (hooks :initform '() :accessor %hooks))
   (:documentation "A subscription of a WrenchStamped topic writing to a
 fluent.  Readers: WRENCH-RECEIVED (accepted readings), WRENCH-DROPPED-STALE,
 WRENCH-DROPPED-NON-FINITE, WRENCH-RAW (last raw reading),
-WRENCH-LAST-ARRIVAL (MONOTONIC-SECONDS of the last accepted reading)."))
+WRENCH-LAST-ARRIVAL (MONOTONIC-SECONDS of the last accepted reading),
+WRENCH-MAX-RECENT-GAP (the longest of the last inter-arrival gaps),
+WRENCH-CONNECTIONS-CLOSED (publisher connections that ended)."))
+
+(defun wrench-max-recent-gap (sub)
+  "The longest gap (s) between consecutive accepted readings of SUB over
+its last +GAP-WINDOW+ readings, or NIL before two readings arrived.  The
+ROS robot sizes its silence slack from it (%SILENCE-LIMIT)."
+  (let ((n (min (%gap-count sub) +gap-window+)))
+    (and (plusp n) (reduce #'max (%gaps sub) :end n))))
+
+(defun %note-arrival (sub now)
+  (let ((last (wrench-last-arrival sub)))
+    (when last
+      (setf (aref (%gaps sub) (mod (%gap-count sub) +gap-window+)) (- now last))
+      (incf (%gap-count sub))))
+  (setf (wrench-last-arrival sub) now))
+
+(defun %add-wrench-listener (sub fn)
+  "Call FN (no arguments, short, from roslisp's reader thread) whenever a
+publisher connection of SUB ends.  Returns FN for %REMOVE-WRENCH-LISTENER."
+  (bt:with-lock-held ((%ws-lock sub)) (push fn (%listeners sub)))
+  fn)
+
+(defun %remove-wrench-listener (sub fn)
+  (bt:with-lock-held ((%ws-lock sub))
+    (setf (%listeners sub) (remove fn (%listeners sub)))))
+
+(defun %on-wrench-connection-closed (sub)
+  (incf (wrench-connections-closed sub))
+  (dolist (fn (bt:with-lock-held ((%ws-lock sub)) (%listeners sub)))
+    (ignore-errors (funcall fn))))
 
 (defun %on-wrench (sub msg)
   (let ((now (roslisp:ros-time))
@@ -41,7 +84,7 @@ WRENCH-LAST-ARRIVAL (MONOTONIC-SECONDS of the last accepted reading)."))
               (setf (wrench-raw sub) w)
               (setf (value (wrench-subscriber-fluent sub))
                     (wrench-sensor-state (wrench-software-zero sub) w))
-              (setf (wrench-last-arrival sub) (monotonic-seconds))
+              (%note-arrival sub (monotonic-seconds))
               (let ((n (incf (wrench-received sub))) (lat (%latencies sub)))
                 (when (and lat (< (%latency-count sub) (length lat)))
                   (setf (aref (%written sub) (%latency-count sub)) (roslisp:ros-time)
@@ -72,15 +115,26 @@ WRENCH-SUBSCRIBER (stop with STOP-WRENCH-SUBSCRIBER)."
             (%seqs sub) (make-array record-latencies :initial-element 0)
             (%written sub) (make-array record-latencies :element-type 'double-float
                                                         :initial-element 0d0)))
-    ;; its callback is short and never blocks: run it in the reader thread
-    (setf (gethash (roslisp::fully-qualified-name topic) *direct-dispatch-topics*) t)
+    ;; its callback is short and never blocks: run it in the reader thread,
+    ;; and hear at once when a publisher goes away
+    (let ((name (roslisp::fully-qualified-name topic)))
+      (setf (gethash name *direct-dispatch-topics*) t)
+      (push (%closed-hook sub) (gethash name *connection-closed-hooks*)))
     (setf (%wrench-sub sub)
           (%subscribe topic "geometry_msgs/WrenchStamped"
                              (lambda (m) (%on-wrench sub m))))
     sub))
 
+(defun %closed-hook (sub)
+  (or (getf (%hooks sub) :closed)
+      (setf (getf (%hooks sub) :closed) (lambda () (%on-wrench-connection-closed sub)))))
+
 (defun stop-wrench-subscriber (sub)
   "Unsubscribe SUB.  Its counters stay readable."
+  (let ((name (ignore-errors (roslisp::fully-qualified-name (wrench-subscriber-topic sub)))))
+    (when name
+      (setf (gethash name *connection-closed-hooks*)
+            (remove (%closed-hook sub) (gethash name *connection-closed-hooks*)))))
   (when (%wrench-sub sub)
     (%unsubscribe (%wrench-sub sub))
     (setf (%wrench-sub sub) nil))
@@ -103,3 +157,20 @@ milliseconds — long before a silence timeout would."
   (let ((s (gethash (roslisp::fully-qualified-name (wrench-subscriber-topic sub))
                     roslisp::*subscriptions*)))
     (and s (some #'%connection-open-p (roslisp::publisher-connections s)) t)))
+
+(defun wrench-input-pending-p (sub)
+  "True when a publisher connection of SUB has bytes the kernel received but
+roslisp's reader has not read yet (poll(2), no waiting).  Then the sensor is
+not silent: this process is merely behind."
+  (let ((s (gethash (roslisp::fully-qualified-name (wrench-subscriber-topic sub))
+                    roslisp::*subscriptions*)))
+    (and s
+         (some (lambda (conn)
+                 (let ((socket (%connection-parts conn)))
+                   (and (typep socket 'sb-bsd-sockets:socket)
+                        (sb-bsd-sockets:socket-open-p socket)
+                        (ignore-errors
+                         (sb-unix:unix-simple-poll (sb-bsd-sockets:socket-file-descriptor socket)
+                                                   :input 0)))))
+               (roslisp::publisher-connections s))
+         t)))
