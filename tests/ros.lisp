@@ -601,7 +601,8 @@ MONOTONIC-SECONDS of the last publish."
                  (let* ((block0 (detect))
                         (down (axis-angle->quaternion (v 1 0 0) pi)) ; tool z down
                         (above (make-pose (v (x (origin block0)) (y (origin block0)) 0.08d0) down))
-                        (lifted (translate-pose above :z 0.1d0)))
+                        (lifted (translate-pose above :z 0.1d0))
+                        (z1 nil))
                    (is (typep block0 'pose))
                    ;; out of reach: the driver aborts the grasp
                    (signals motion-goal-failed
@@ -617,7 +618,8 @@ MONOTONIC-SECONDS of the last publish."
                    (let ((block1 (detect)))
                      (format t "~&    [grasp over ROS: block z ~,1F mm -> ~,1F mm after a 100 mm lift]~%"
                              (* 1000 (z (origin block0))) (* 1000 (z (origin block1))))
-                     (is (approx= 0.1d0 (- (z (origin block1)) (z (origin block0))) 0.01d0)))
+                     (setf z1 (z (origin block1)))
+                     (is (approx= 0.1d0 (- z1 (z (origin block0))) 0.01d0)))
                    ;; releasing another object than the held one is refused
                    (signals motion-goal-failed
                      (assembly.designators:pm-execute robot (motion '(:type :releasing) '(:object :wing))))
@@ -629,7 +631,7 @@ MONOTONIC-SECONDS of the last publish."
                     robot (motion '(:type :reaching) `(:poses (,(translate-pose lifted :z 0.1d0)))
                                   '(:collision-mode :allow-all)))
                    (let ((block2 (detect)))
-                     (is (< (z (origin block2)) (+ (z (origin block1)) 0.05d0))))))
+                     (is (< (z (origin block2)) (+ z1 0.05d0))))))
             (close-ros-robot robot)))))))
 
 (test ros.tests-leave-no-scratch-folders
