@@ -50,11 +50,13 @@
  ;;   (:plate-with-hole (x y z) (sx sy thickness) hole (hx hy))
  ;;                                       a plate with a square hole at (hx hy)
  ((:name :rear-wing :type :rear-wing :holder :board
-   ;; Simplification: the thesis' underbody also goes over a rear-wing pin;
-   ;; here the rear-wing waits on the board and step 3 is guided by the
-   ;; bottom-wing pin alone.
-   :features ((:block (0 0 0) (0.03 0.1 0.006))
-              (:pin (0 0 0.006) 0.004 0.014))
+   ;; 30 x 100 x 6 mm with a 12 mm hole (4.5 mm ahead of the centre) for the
+   ;; chassis' rear pin (2 mm per side) and, 12 mm behind the hole, the pin
+   ;; the underbody's rear socket goes over (Fig. 4.2 step 3)
+   :features ((:plate-with-hole (0 0 0) (0.03 0.1 0.006) 0.012 (0.0045 0))
+              (:pin (-0.0075 0 0.006) 0.004 0.014))
+   ;; grasped from above at its pin's top, like the bolt
+   :grasp (:xyz (-0.0075 0 0.02) :rpy (3.141592653589793 0 0))
    :pose (:xyz (0.2 -0.15 0.0) :rpy (0 0 1.5707963267948966)))
   (:name :chassis :type :chassis :holder :chassis-holder
    :mesh "data/ycb/072-b_toy_airplane.stl"
@@ -64,7 +66,9 @@
               (:block (0.03 0 0.03) (0.16 0.03 0.008))
               (:block (-0.032 0 0.01) (0.036 0.03 0.02))
               (:block (0.062 0 0.01) (0.096 0.03 0.02))
-              (:pin (0.04 0 0.038) 0.004 0.0055))
+              (:pin (0.04 0 0.038) 0.004 0.0055)
+              ;; the rear-wing's pin, 60 mm behind the wing pin
+              (:pin (-0.02 0 0.038) 0.004 0.0055))
    ;; grasped across the deck (fingers closing along y): fingers closing
    ;; along x, opened 8 cm, put the +x fingertip on the wing pin, which
    ;; pushed the compliant hand 3 mm aside as it grasped, so the part sat
@@ -81,12 +85,17 @@
    :pose (:xyz (-0.15 -0.05 0.02) :rpy (0 0 0)))
   (:name :underbody :type :underbody :holder :body-holder
    ;; a shell 120 x 36 mm with a socket over the bottom-wing pin (frame
-   ;; origin) and a top pin for the upper-body
+   ;; origin), a second socket 59.5 mm behind over the rear-wing's pin, and
+   ;; a top pin for the upper-body
    :features ((:socket (0 0 0) 0.012 0.004 0.016)
+              (:socket (-0.0595 0 0) 0.012 0.004 0.016)
               (:block (-0.03 0 0.016) (0.12 0.036 0.008))
-              ;; a closed underside round the socket: off the pin, the part
-              ;; rests on the pin's top instead of sitting flat
-              (:block (-0.05 0 0.004) (0.08 0.036 0.012))
+              ;; a closed underside round the sockets: off the pins, the
+              ;; part rests on a pin's top instead of sitting flat
+              (:block (-0.07975 0 0.004) (0.0205 0.036 0.012))
+              (:block (-0.02975 0 0.004) (0.0395 0.036 0.012))
+              (:block (-0.0595 0.014 0.004) (0.02 0.008 0.012))
+              (:block (-0.0595 -0.014 0.004) (0.02 0.008 0.012))
               (:block (0.02 0 0.004) (0.02 0.036 0.012))
               (:block (0 0.014 0.004) (0.02 0.008 0.012))
               (:block (0 -0.014 0.004) (0.02 0.008 0.012))
@@ -127,8 +136,15 @@
    :goal (:xyz (0.04 0 0.038) :rpy (0 0 0)) :clearance 0.002 :contact-sign 1
    :lift 0.03 :seat-depth 0.015
    :touch ((:+x :chassis) (:+y :chassis)))
+  (:name :rear-wing-on-chassis :held :rear-wing :target :chassis
+   ;; hole over the chassis' rear pin, the plate on the deck behind the
+   ;; bottom-wing (not a step of its own in Fig. 4.2, whose step 3 needs
+   ;; the rear-wing in place)
+   :goal (:xyz (-0.0245 0 0.038) :rpy (0 0 0)) :clearance 0.002 :contact-sign 1
+   :lift 0.03 :seat-depth 0.0055
+   :touch ((:+x :chassis) (:-y :chassis)))
   (:name :underbody-on-bottom-wing :held :underbody :target :bottom-wing
-   ;; front socket over the wing pin
+   ;; front socket over the wing pin, rear socket over the rear-wing's pin
    :goal (:xyz (-0.0125 0 0.006) :rpy (0 0 0)) :clearance 0.002 :contact-sign 1
    :lift 0.03 :seat-depth 0.012
    :touch ((:+x :bottom-wing) (:-y :bottom-wing)))

@@ -101,3 +101,39 @@ centre at the part frame, and a belief holding the whole scene builds."
           (fiveam:is (approx= 0.182d0 (- (x hi) (x lo)) 0.004d0))
           (fiveam:is (approx= 0.120d0 (- (y hi) (y lo)) 0.004d0))
           (fiveam:is (approx= 0.02d0 (z lo) 0.002d0)))))))
+
+(fiveam:test airplane.underbody-over-both-pins
+  "Fig. 4.2 step 3: with the chassis on its holder and the bottom-wing and
+the rear-wing seated on it, the seated underbody's two sockets stand over
+the bottom-wing's pin and the rear-wing's pin (centres within 0.1 mm), and
+the rear-wing's hole over the chassis' rear pin."
+  (let* ((scene (load-scene))
+         (holder (getf (scene-object scene :horizontal-holder) :pose))
+         (chassis (step-goal-pose (scene-step scene :chassis-on-holder) holder))
+         (wing (step-goal-pose (scene-step scene :bottom-wing-on-chassis) chassis))
+         (rear (step-goal-pose (scene-step scene :rear-wing-on-chassis) chassis))
+         (under (step-goal-pose (scene-step scene :underbody-on-bottom-wing) wing)))
+    (labels ((children (name kind)
+               ;; compound children of KIND, as world points for the part at POSE
+               (remove kind (rest (getf (scene-object scene name) :shape))
+                       :key (lambda (c) (first (second c))) :test-not #'eq))
+             (at (pose child) (origin (transform-pose (pose->transform pose) (first child))))
+             (xy= (a b) (and (< (abs (- (x a) (x b))) 1d-4) (< (abs (- (y a) (y b))) 1d-4)))
+             (socket-centre (walls pose)
+               ;; a socket is four walls: its centre is their mean
+               (let ((ps (mapcar (lambda (w) (at pose w)) walls)))
+                 (make-3d-vector (/ (reduce #'+ ps :key #'x) 4) (/ (reduce #'+ ps :key #'y) 4) 0))))
+      (let* ((wing-pin (at wing (first (children :bottom-wing :cylinder))))
+             (rear-pin (at rear (first (children :rear-wing :cylinder))))
+             (chassis-pins (mapcar (lambda (c) (at chassis c)) (children :chassis :cylinder)))
+             ;; the underbody's first eight boxes are its two sockets' walls
+             (walls (children :underbody :box))
+             (front (socket-centre (subseq walls 0 4) under))
+             (back (socket-centre (subseq walls 4 8) under)))
+        (fiveam:is (xy= front wing-pin))
+        (fiveam:is (xy= back rear-pin))
+        (fiveam:is (> (abs (- (x front) (x back))) 0.05d0))
+        ;; the rear-wing sits on a chassis pin of its own, beside the wing's
+        (fiveam:is (= 2 (length chassis-pins)))
+        (fiveam:is (some (lambda (p) (< (abs (- (x p) (+ (x (origin rear)) 0.0045d0))) 1d-4))
+                         chassis-pins))))))

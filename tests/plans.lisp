@@ -227,8 +227,8 @@ current gripper offset to an estimate.  Returns the number of contacts."
 
 (fiveam:test airplane.scene-loads-five-steps
   (let ((scene (load-scene)))
-    (fiveam:is (equal '(:chassis-on-holder :bottom-wing-on-chassis :underbody-on-bottom-wing
-                        :upper-body-on-underbody :bolt-through-rear)
+    (fiveam:is (equal '(:chassis-on-holder :bottom-wing-on-chassis :rear-wing-on-chassis
+                        :underbody-on-bottom-wing :upper-body-on-underbody :bolt-through-rear)
                       (mapcar (lambda (s) (getf s :name)) (scene-steps scene))))
     (dolist (name '(:board :horizontal-holder :chassis :bottom-wing :rear-wing
                     :underbody :upper-body :bolt))
