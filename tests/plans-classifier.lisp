@@ -163,3 +163,31 @@ within 2 mm of its axis — no direction to read (thesis §4.1.2's failure)."
       (let ((est (getf far :estimate)))
         (fiveam:is (and est (< (sqrt (+ (expt (car est) 2) (expt (cdr est) 2))) 0.002d0))
                    "estimate ~A" est)))))
+
+(fiveam:test classifier.summary-separates-airplane-from-the-metre-rig
+  "CLASSIFIER-SUMMARY counts per scenario, over the airplane steps (all but
+the metre rig) and over everything; NIL answers count as wrong; the JSON's
+ACCURACY is the improved classifier over the airplane steps."
+  (let* ((results (list (list :scenario :thesis-box :true :+x-off :heuristic :-x-off
+                              :heuristic-ref :-x-off :cop :+x-off)
+                        (list :scenario :bolt-through-rear :true :+y-off :heuristic :+y-off
+                              :heuristic-ref :+y-off :cop nil)
+                        (list :scenario :bolt-through-rear :true :-y-off :heuristic :+x-off
+                              :heuristic-ref :-y-off :cop :-y-off)))
+         (s (classifier-summary results))
+         (air (getf s :airplane)) (all (getf s :all)))
+    (fiveam:is (= 2 (getf air :n)))
+    (fiveam:is (= 3 (getf all :n)))
+    (fiveam:is (approx= 0.5d0 (getf (getf air :cop) :accuracy)))
+    (fiveam:is (approx= 0.5d0 (getf (getf air :heuristic) :accuracy)))
+    (fiveam:is (approx= 1d0 (getf (getf air :heuristic-ref) :accuracy)))
+    (fiveam:is (approx= (/ 2d0 3) (getf (getf all :cop) :accuracy)))
+    ;; the NIL answer lands in the last column of its row
+    (fiveam:is (equal '((0 0 0 0 0) (0 0 0 0 0) (0 0 0 0 1) (0 0 0 1 0))
+                      (getf (getf air :cop) :confusion)))
+    (fiveam:is (equal '(:thesis-box :bolt-through-rear)
+                      (mapcar (lambda (b) (getf b :scenario)) (getf s :scenarios))))
+    (let ((json (classifier-json s :sensor :realistic :trials 1 :seed 1 :wall 0d0)))
+      (fiveam:is (approx= 0.5d0 (getf json :accuracy)))
+      (fiveam:is (approx= 0.5d0 (getf json :heuristic_accuracy)))
+      (fiveam:is (approx= (/ 2d0 3) (getf json :accuracy_all))))))
