@@ -147,7 +147,7 @@ trace.  Returns the trial plists, each with :SCENARIO and :MAGNITUDE added."
 (defparameter +classifier-columns+
   '((:heuristic "thesis" "the thesis heuristic, one frame, torques about the sensor (listing 4)")
     (:heuristic-ref "thesis@ref" "the same heuristic on torques about the expected contact")
-    (:cop "improved" "centre of pressure after re-taring in the push pose, 5 N, 10 frames"))
+    (:cop "improved" "centre of pressure after re-taring in the push pose, pressed to >= 5 N, 10 frames"))
   "The classifiers the experiment compares: result key, column title, what it is.")
 
 (defun %matrix-of (results key)
