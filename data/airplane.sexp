@@ -5,7 +5,13 @@
 ;;;; follow the belief layer's shape descriptions, with compound children as
 ;;;; ((:xyz … :rpy …) SHAPE).  Parts are compounds of boxes and cylinders
 ;;;; sized like the YCB 072 parts; :mesh names the real STL (relative to the
-;;;; checkout) for optional loading instead of the compound.
+;;;; checkout) for optional loading instead of the compound (*SCENE-SHAPES*
+;;;; :meshes: the mesh's convex hull, its bounding box's bottom centre at
+;;;; the part frame).  The YCB files: 072-a is the whole assembled airplane
+;;;; (255 x 263 x 183 mm), 072-b a curved body shell (120 x 182 x 59 mm,
+;;;; standing in for the chassis), 072-c/-d/-e three spool-shaped pieces of
+;;;; 31 x 31 x 66 mm (072-c standing in for the bolt).  The meshes have none
+;;;; of the compounds' sockets, so steps with them cannot seat.
 ;;;;
 ;;;; Every assembly move ends with a downward push (thesis §5.2).  Each held
 ;;;; part has a downward-open socket (or a hole) that fits over a pin of its
@@ -121,7 +127,8 @@
               (:pin (0 0 0.026) 0.008 0.01))
    :grasp (:xyz (0 0 0.036) :rpy (3.141592653589793 0 0))
    :pose (:xyz (0.2 0.18 0.08) :rpy (0 0 -1.5707963267948966))))
- ;; The five steps of Fig. 4.2.  :goal is the held part's frame when seated,
+ ;; The five steps of Fig. 4.2, with the rear-wing put on the chassis before
+ ;; step 3 (whose underbody goes over its pin).  :goal is the held part's frame when seated,
  ;; relative to the target's frame; :touch lists the (object direction
  ;; approach-offset) touches made before the step (thesis §4.2.2: two
  ;; perpendicular sides); :lift is how high above the goal the push starts.

@@ -1,6 +1,7 @@
 ;;;; The Battat airplane scene: data/airplane.sexp read into object specs
 ;;;; (name, type, shape in the belief's shape language, pose, holder) and the
-;;;; five assembly steps of thesis Fig. 4.2.  Nothing here moves a robot.
+;;;; assembly steps of thesis Fig. 4.2; the shapes optionally as hulls or the
+;;;; parts' STL meshes (*SCENE-SHAPES*).  Nothing here moves a robot.
 
 (in-package #:assembly.plans)
 
@@ -155,7 +156,8 @@ hull, bottom centre at the frame.  Signals BAD-SCENE when it is missing."
 
 (defun load-scene (&optional (path *airplane-scene-path*))
   "Read the scene file PATH (default data/airplane.sexp) into a SCENE.
-Reads with *READ-EVAL* off.  Signals BAD-SCENE when the file is malformed,
+Reads with *READ-EVAL* off; shapes the objects as *SCENE-SHAPES* says
+(default :PRIMITIVES).  Signals BAD-SCENE when the file is malformed,
 an object lacks a shape, a holder is not on a 90° yaw step, or a step
 names an object the scene does not have."
   (let ((data (handler-case
