@@ -532,6 +532,8 @@ MONOTONIC-SECONDS of the last publish."
         (unwind-protect
              (progn
                (is (%wait-for-driver robot :timeout 60) "the sim node did not come up")
+               ;; the wrench is ours here, so the node may not publish TF yet
+               (is (%poll-until (lambda () (%pose-now robot)) 30) "no TF from the sim node")
                (is (%poll-until (lambda () (> (wrench-received sub) 150)) 10))
                (let ((start (measured-gripper-pose robot)))
                  ;; a normal push (2 cm, 0.4 s) with the sensor alive succeeds
