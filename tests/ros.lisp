@@ -391,7 +391,9 @@ given command-line strings (stopped by pid afterwards)."
 ;;; End to end against the simulated robot in another process.
 
 (defun %pose-now (robot)
-  (ignore-errors (measured-gripper-pose robot)))
+  "The measured gripper pose, or NIL while TF has none (TRANSFORM-UNAVAILABLE
+is a plan failure, which IGNORE-ERRORS would let through)."
+  (handler-case (measured-gripper-pose robot) (serious-condition () nil)))
 
 (defun %wait-tf-messages (robot n &key (timeout 5))
   "Wait until N more TF messages reached ROBOT's listener (polled)."
@@ -525,15 +527,19 @@ MONOTONIC-SECONDS of the last publish."
       (funcall spawn "--robot" "sim" "--wrench-topic" "/sim/ft_raw" "--zeroing" "absent"
                "--tf-rate" "100" "--node-name" "sim_silent")
       (let* ((topic "/test/silent/wrench")
-             (stop-sensor (%start-wrench-thread topic 100))
+             (stop-sensor nil)
              (robot (make-ros-robot :config (%config :wrench-topic topic)))
              (sub (ros-robot-wrench robot))
              (outcome nil) (t-fail nil) (limit nil) (t-last nil))
         (unwind-protect
              (progn
-               (is (%wait-for-driver robot :timeout 60) "the sim node did not come up")
-               ;; the wrench is ours here, so the node may not publish TF yet
-               (is (%poll-until (lambda () (%pose-now robot)) 30) "no TF from the sim node")
+               ;; the node is up when its motion server and TF reach us
+               (is (%poll-until (lambda () (and (motion-client-connected-p
+                                                 (ros-robot-motion-client robot))
+                                                (%pose-now robot)))
+                                60)
+                   "the sim node did not come up")
+               (setf stop-sensor (%start-wrench-thread topic 100))
                (is (%poll-until (lambda () (> (wrench-received sub) 150)) 10))
                (let ((start (measured-gripper-pose robot)))
                  ;; a normal push (2 cm, 0.4 s) with the sensor alive succeeds
