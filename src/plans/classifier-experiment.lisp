@@ -19,10 +19,52 @@ five airplane steps of Fig. 4.2 / Appendix A.")
 
 (defun %below (traj z) (remove-if-not (lambda (p) (< (z (origin p)) z)) traj))
 
+;;; The probing classifier in a trial (probe-classifier.lisp)
+
+(defvar *contact-models* (make-hash-table :test 'equalp)
+  "Contact models by believed geometry: every trial of a scenario shares one.")
+(defvar *contact-models-lock* (bt:make-lock "contact-models"))
+
+(defparameter *probe-settings* '(:confidence 0.8d0 :max-probes 3)
+  "The probing classifier stops probing once one offset class has posterior
+probability :CONFIDENCE, or after :MAX-PROBES extra pushes.")
+
+(defun %rig-object (rig name) (find name (getf rig :objects) :key (lambda (o) (getf o :name))))
+
+(defun rig-probe-shifts (rig)
+  "The sideways shifts (SX . SY) a probe push may make: 1.5, 3 and 4.5
+times the rig's clearance along ±x and ±y (3, 6 and 9 mm on the airplane)."
+  (let ((c (ensure-double (getf rig :clearance))))
+    (loop for k in (list (* 1.5d0 c) (* 3d0 c) (* 4.5d0 c))
+          append (list (cons k 0d0) (cons (- k) 0d0) (cons 0d0 k) (cons 0d0 (- k))))))
+
+(defun rig-contact-model (rig)
+  "The CONTACT-MODEL of RIG's believed geometry — the held part seated on
+the target at its believed pose — on a grid of half the clearance, wide
+enough for the search radius plus the largest probe shift; shared between
+trials with the same geometry (safe from several threads)."
+  (let* ((c (ensure-double (getf rig :clearance)))
+         (held (%rig-object rig (getf rig :held)))
+         (target (%rig-object rig (getf rig :target)))
+         (seat (transform-pose (pose->transform (getf rig :believed-target)) (getf rig :goal)))
+         (radius (+ (ensure-double (getf rig :search-radius)) (* 5 c)))
+         (key (list (getf held :shape) seat (getf target :shape) (getf rig :believed-target) radius)))
+    (or (bt:with-lock-held (*contact-models-lock*) (gethash key *contact-models*))
+        (let ((model (make-contact-model (getf held :shape) seat (getf target :shape)
+                                         (getf rig :believed-target)
+                                         :radius radius :cell (/ c 2) :sample (/ c 4)
+                                         :extent (* 30 c))))
+          (bt:with-lock-held (*contact-models-lock*)
+            (setf (gethash key *contact-models*) model))))))
+
+(defun %probe-reading (w lever z)
+  (multiple-value-bind (rx ry) (centre-of-pressure w :lever lever)
+    (if rx (list :contact z rx ry) (list :none))))
+
 (defun classifier-trial (&key (scenario :chassis-on-holder) (class :+x-off) (magnitude 0.01d0)
                               (sensor :ideal) (seed 0) (jitter 0.25d0) record-trace
                               (retare-height 0.002d0) (low-force 1.5d0) (high-force 5d0)
-                              (samples 10) (settle 0.2d0))
+                              (samples 10) (settle 0.2d0) (probe t))
   "Put the gripper MAGNITUDE metres off its goal in the direction CLASS (plus
 a random sideways JITTER fraction) and push down as the thesis did: until
 contact (1 N), pressing on to 3 N, settling 0.3 s; the thesis heuristic
@@ -65,7 +107,11 @@ gripper's true offset), :ESTIMATE (DX . DY), :FZ and :TRACE."
             (setf contact (contact-on (rest traj) (getf thesis :trigger)))
             (when (null contact)
               (return-from classifier-trial
-                (list* :contact nil :heuristic nil :cop nil :trace nil result)))
+                (append (and probe
+                             (%probe-trial rig traj nil (list :none) #'contact-on #'ref
+                                           :low-force low-force :high-force high-force
+                                           :samples samples :settle settle))
+                        (list* :contact nil :heuristic nil :cop nil :trace nil result))))
             (press-until (%below traj (z (origin contact))) (getf thesis :press))
             (when record-trace
               (setf trace (%record-trace (robot-wrench-fluent robot) robot 0.5d0)))
@@ -99,8 +145,68 @@ gripper's true offset), :ESTIMATE (DX . DY), :FZ and :TRACE."
                                                (vector->offset-class dx dy))
                                      :estimate (and dx (cons dx dy))
                                      :fz (task-wrench-fz w)
-                                     result))))))))
+                                     result)))
+                      (when probe
+                        (setf result
+                              (append (%probe-trial rig traj (getf result :cop)
+                                                    ;; pressed and settled: heights compare
+                                                    (%probe-reading w lever (z (origin (gripper-pose robot))))
+                                                    #'contact-on #'ref
+                                                    :low-force low-force :high-force high-force
+                                                    :samples samples :settle settle)
+                                      result))))))))
           result)))))
+
+(defun %probe-trial (rig traj cop-class first-reading contact-on ref
+                     &key low-force high-force samples settle (robot *robot*))
+  "The probing classifier after the re-tared push (FIRST-READING): keep
+COP-CLASS when the believed geometry gives it probability :CONFIDENCE of
+*PROBE-SETTINGS*, else probe — lift the rig's hop, shift sideways by the
+most telling of RIG-PROBE-SHIFTS, re-tare, push, press, read — until one
+class is that probable.  Returns (:PROBE class :PROBE-P p :PROBE-PUSHES n
+:PROBE-SHIFTS shifts), N counting the re-tared push."
+  (destructuring-bind (&key confidence max-probes) *probe-settings*
+    (let* ((belief (probe-belief-observe
+                    (make-probe-belief (rig-contact-model rig) :radius (getf rig :search-radius))
+                    0d0 0d0 first-reading))
+           (classes (probe-belief-classes belief))
+           (pushes 1) (shifts '()))
+      (if (and cop-class (>= (getf classes cop-class) confidence))
+          (list :probe cop-class :probe-p (getf classes cop-class) :probe-pushes 1 :probe-shifts '())
+          (let ((hop (ensure-double (getf rig :hop 0.012d0))))
+            (loop repeat max-probes
+                  while (< (nth-value 1 (probe-belief-best belief)) confidence)
+                  do (let* ((s (choose-probe-shift belief (set-difference (rig-probe-shifts rig) shifts
+                                                                          :test #'equalp)))
+                            (here (gripper-pose robot))
+                            ;; up to the push's start height (a peg that went
+                            ;; down beside the target must clear it), then aside
+                            (up (translate-pose here :z (max hop (- (z (origin (first traj)))
+                                                                    (z (origin here))))))
+                            (aside (translate-pose (first traj) :x (car s) :y (cdr s)))
+                            (path (rest (mapcar (lambda (p) (translate-pose p :x (car s) :y (cdr s)))
+                                                traj))))
+                       (retract-to up)
+                       (retract-to aside)
+                       (tare-sensor :robot robot)
+                       (incf pushes)
+                       (push s shifts)
+                       (let ((c (funcall contact-on path low-force)))
+                         (probe-belief-observe
+                          belief (car s) (cdr s)
+                          (if (null c)
+                              (list :none)
+                              (let* ((lever (contact-lever))
+                                     (r (funcall ref)))
+                                (press-until (%below path (z (origin c))) high-force)
+                                (robot-sleep robot settle)
+                                (%probe-reading (task-wrench-about (sample-task-wrench samples)
+                                                                   (car r) (cdr r))
+                                                lever (z (origin (gripper-pose robot))))))))))
+            (multiple-value-bind (class p) (probe-belief-best belief)
+              (list :probe class :probe-p p :probe-pushes pushes
+                    :probe-shifts (reverse shifts)
+                    :probe-readings (probe-belief-observations belief))))))))
 
 (defun confusion-matrix (pairs &key (classes +offset-classes+))
   "Rows of counts: for each true class (in CLASSES order) how often each
@@ -147,11 +253,20 @@ trace.  Returns the trial plists, each with :SCENARIO and :MAGNITUDE added."
 (defparameter +classifier-columns+
   '((:heuristic "thesis" "the thesis heuristic, one frame, torques about the sensor (listing 4)")
     (:heuristic-ref "thesis@ref" "the same heuristic on torques about the expected contact")
-    (:cop "improved" "centre of pressure after re-taring in the push pose, pressed to >= 5 N, 10 frames"))
+    (:cop "improved" "centre of pressure after re-taring in the push pose, pressed to >= 5 N, 10 frames")
+    (:probe "probing" "improved, plus sideways probe pushes read through the believed geometry while no class has p >= 0.8"))
   "The classifiers the experiment compares: result key, column title, what it is.")
 
 (defun %matrix-of (results key)
   (confusion-matrix (mapcar (lambda (r) (cons (getf r :true) (getf r key))) results)))
+
+(defun %mean-pushes (results)
+  "Mean pushes per classification of the probing classifier over RESULTS
+(the re-tared push plus its probes; trials without a reading count 0)."
+  (if (null results)
+      0d0
+      (/ (reduce #'+ results :key (lambda (r) (getf r :probe-pushes 0)))
+         (float (length results) 1d0))))
 
 (defun classifier-summary (results)
   "The numbers of Table 4.2 for RESULTS (from RUN-CLASSIFIER-TRIALS): a
@@ -160,9 +275,10 @@ plist with :SCENARIOS (per scenario: :SCENARIO :N and per classifier of
 (the same over the airplane scenarios, i.e. all but the metre rig, and over
 everything)."
   (flet ((block-of (rs)
-           (loop for (key) in +classifier-columns+
-                 for m = (%matrix-of rs key)
-                 append (list key (list :accuracy (matrix-accuracy m) :confusion m)))))
+           (list* :pushes (%mean-pushes rs)
+                  (loop for (key) in +classifier-columns+
+                        for m = (%matrix-of rs key)
+                        append (list key (list :accuracy (matrix-accuracy m) :confusion m))))))
     (let ((scenarios (remove-duplicates (mapcar (lambda (r) (getf r :scenario)) results)
                                         :from-end t))
           (airplane (remove :thesis-box results :key (lambda (r) (getf r :scenario)))))
@@ -177,11 +293,12 @@ everything)."
 
 (defun print-classifier-table (summary &key (stream *standard-output*))
   "Print SUMMARY (from CLASSIFIER-SUMMARY) as the readable Table 4.2."
-  (format stream "~&~26A~{ ~11A~} ~5A~%" "scenario" (mapcar #'second +classifier-columns+) "n")
+  (format stream "~&~26A~{ ~11A~} ~5A ~A~%" "scenario" (mapcar #'second +classifier-columns+) "n"
+          "pushes(probing)")
   (flet ((row (name block)
-           (format stream "~&~(~26A~)~{ ~11,3F~} ~5D~%" name
+           (format stream "~&~(~26A~)~{ ~11,3F~} ~5D ~,2F~%" name
                    (loop for (key) in +classifier-columns+ collect (%accuracy block key))
-                   (getf block :n))))
+                   (getf block :n) (getf block :pushes))))
     (dolist (b (getf summary :scenarios)) (row (getf b :scenario) b))
     (row "total, airplane" (getf summary :airplane))
     (row "total, all" (getf summary :all)))
@@ -222,7 +339,8 @@ is reported on *ERROR-OUTPUT*, not fatal."
 
 (defun classifier-json (summary &key sensor trials seed wall)
   "The --json document of the classifier experiment: ACCURACY is the
-improved classifier over the airplane scenarios (the target),
+probing classifier over the airplane scenarios (the target), PUSHES its
+mean pushes per classification there (re-tared push plus probes),
 HEURISTIC_ACCURACY the thesis heuristic there; *_ALL over every scenario
 including the metre rig; per scenario accuracies and confusion matrices."
   (let ((air (getf summary :airplane)) (all (getf summary :all)))
@@ -234,10 +352,10 @@ including the metre rig; per scenario accuracies and confusion matrices."
                                 (intern (string-upcase (format nil "~A_confusion" name)) :keyword)
                                 (getf (getf block key) :confusion)))))
       (list* :sensor sensor :trials_per_offset trials :seed seed :wall_s wall
-             :accuracy (%accuracy air :cop)
-             :accuracy_all (%accuracy all :cop) :heuristic_accuracy_all (%accuracy all :heuristic)
+             :accuracy (%accuracy air :probe) :pushes (getf air :pushes)
+             :accuracy_all (%accuracy all :probe) :heuristic_accuracy_all (%accuracy all :heuristic)
              :n_airplane (getf air :n) :n_all (getf all :n)
              :scenarios (mapcar (lambda (b) (list* :scenario (getf b :scenario) :n (getf b :n)
-                                                   (flat b)))
+                                                   :pushes (getf b :pushes) (flat b)))
                                 (getf summary :scenarios))
              (flat air)))))
