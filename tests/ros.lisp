@@ -475,13 +475,27 @@ is a plan failure, which IGNORE-ERRORS would let through)."
                  (let ((t-kill (monotonic-seconds)))
                    (kill-child-process driver)
                    (bt:join-thread worker)
-                   (format t "~&    [push failed ~,1F ms after the driver was killed; gate ~,1F ms]~%"
-                           (* 1000 (- t-fail t-kill)) (* 2000 period))
-                   (is (typep outcome 'wrench-stream-lost) "the push ended with ~S" outcome)
-                   (is (typep outcome 'assembly.fluents:fluent-inactive))
-                   (is (<= (- t-fail t-kill) (+ (* 2 period) 0.015d0))
-                       "failed ~,1F ms after the kill (two periods: ~,1F ms)"
-                       (* 1000 (- t-fail t-kill)) (* 2000 period)))
+                   (let* ((sub (ros-robot-wrench robot))
+                          (closed (wrench-last-closed sub))
+                          (total (- t-fail t-kill))
+                          (reaction (and closed (- t-fail closed))))
+                     (format t "~&    [push failed ~,1F ms after the driver was killed (connection seen closed after ~,1F ms, push failed ~,1F ms later); two periods ~,1F ms]~%"
+                             (* 1000 total) (* 1000 (- (or closed t-fail) t-kill))
+                             (* 1000 (or reaction -1)) (* 2000 period))
+                     (is (typep outcome 'wrench-stream-lost) "the push ended with ~S" outcome)
+                     (is (typep outcome 'assembly.fluents:fluent-inactive))
+                     ;; detected by the closed connection, not by the silence fallback
+                     (is (and (typep outcome 'wrench-stream-lost)
+                              (search "disconnected" (ros-connection-lost-what outcome))))
+                     (is (and closed (>= closed t-kill)) "no closed connection recorded")
+                     ;; ours: from the closed connection to the failed push (wake-up,
+                     ;; unwind, cancel) within one sensor period
+                     (is (and reaction (<= reaction period))
+                         "the push failed ~,1F ms after the connection closed" (* 1000 (or reaction -1)))
+                     ;; the kernel's and the scheduler's: the dead process's socket
+                     ;; closing.  Typically 5-20 ms; 72 ms seen at a load of 6 on 2
+                     ;; cores; always well inside the silence limit's cap.
+                     (is (<= total 0.1d0) "failed ~,1F ms after the kill" (* 1000 total))))
                  ;; the gripper stops: still after the cancel, far from the goal
                  (is (%wait-tf-messages robot 10))
                  (let ((p1 (%pose-now robot)))

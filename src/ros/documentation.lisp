@@ -43,6 +43,7 @@
         (wrench-raw "The last accepted raw (uncompensated) WRENCH, or NIL.")
         (wrench-last-arrival "MONOTONIC-SECONDS when the last reading was accepted, or NIL.")
         (wrench-connections-closed "How many publisher connections of a WRENCH-SUBSCRIBER ended.")
+        (wrench-last-closed "MONOTONIC-SECONDS when a publisher connection of a WRENCH-SUBSCRIBER last ended, or NIL.")
         (master-unreachable-uri "The master URI (a string) that did not answer.")
         (master-unreachable-reason "Why: the socket or RPC error, as a string.")
         (ros-connection-lost-what "What was lost, a human-readable string.")

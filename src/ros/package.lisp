@@ -49,7 +49,7 @@ section assembly.ros.")
    ;; wrench
    #:wrench-subscriber #:start-wrench-subscriber #:stop-wrench-subscriber
    #:wrench-received #:wrench-dropped-stale #:wrench-dropped-non-finite
-   #:wrench-last-arrival #:wrench-max-recent-gap #:wrench-connections-closed
+   #:wrench-last-arrival #:wrench-max-recent-gap #:wrench-connections-closed #:wrench-last-closed
    #:wrench-input-pending-p #:silence-limit #:wake-motion-client #:wrench-raw #:wrench-latencies #:wrench-publisher-connected-p
    #:wrench-subscriber-topic #:wrench-subscriber-fluent
    ;; zeroing

@@ -51,15 +51,16 @@ Returns a ROS-ROBOT."
 (defun silence-limit (robot)
   "How long (s) the wrench stream of the ROS-ROBOT ROBOT may be silent
 before a guarded motion fails: the gate (:GATE-PERIODS × :SENSOR-PERIOD)
-plus a slack sized from the delivery jitter observed just now — twice the
-excess of the longest recent inter-arrival gap over the period, at least
-one period, at most :SILENCE-SLACK (also used before any reading came)."
+plus a slack sized from the delivery jitter observed lately — twice the
+excess of the longest of the last +GAP-WINDOW+ inter-arrival gaps (about
+10 s at 100 Hz) over the period, at least two periods, at most
+:SILENCE-SLACK (also used before any reading came)."
   (let* ((c (ros-robot-config robot))
          (period (config-value c :sensor-period))
          (cap (config-value c :silence-slack))
          (gap (wrench-max-recent-gap (ros-robot-wrench robot))))
     (+ (%gate-time robot)
-       (if gap (min cap (max period (* 2 (- gap period)))) cap))))
+       (if gap (min cap (max (* 2 period) (* 2 (- gap period)))) cap))))
 
 (defun %watchdog (robot guarded)
   "A watchdog for SEND-MOTION-GOAL: fail when the master is gone, and for a

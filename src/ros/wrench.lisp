@@ -6,7 +6,7 @@
 
 (in-package #:assembly.ros)
 
-(defconstant +gap-window+ 128
+(defconstant +gap-window+ 1024
   "How many recent inter-arrival gaps a wrench subscriber keeps for its
 jitter estimate (WRENCH-MAX-RECENT-GAP).")
 
@@ -30,6 +30,7 @@ jitter estimate (WRENCH-MAX-RECENT-GAP).")
          :reader %gaps)
    (gap-count :initform 0 :accessor %gap-count)
    (closed :initform 0 :accessor wrench-connections-closed)
+   (closed-at :initform nil :accessor wrench-last-closed)
    (listeners :initform '() :accessor %listeners)
    (lock :initform (bt:make-lock "wrench subscriber") :reader %ws-lock)
    (hooks :initform '() :accessor %hooks))
@@ -38,7 +39,8 @@ fluent.  Readers: WRENCH-RECEIVED (accepted readings), WRENCH-DROPPED-STALE,
 WRENCH-DROPPED-NON-FINITE, WRENCH-RAW (last raw reading),
 WRENCH-LAST-ARRIVAL (MONOTONIC-SECONDS of the last accepted reading),
 WRENCH-MAX-RECENT-GAP (the longest of the last inter-arrival gaps),
-WRENCH-CONNECTIONS-CLOSED (publisher connections that ended)."))
+WRENCH-CONNECTIONS-CLOSED (publisher connections that ended),
+WRENCH-LAST-CLOSED (MONOTONIC-SECONDS when the last one ended, or NIL)."))
 
 (defun wrench-max-recent-gap (sub)
   "The longest gap (s) between consecutive accepted readings of SUB over
@@ -65,6 +67,7 @@ publisher connection of SUB ends.  Returns FN for %REMOVE-WRENCH-LISTENER."
     (setf (%listeners sub) (remove fn (%listeners sub)))))
 
 (defun %on-wrench-connection-closed (sub)
+  (setf (wrench-last-closed sub) (monotonic-seconds))
   (incf (wrench-connections-closed sub))
   (dolist (fn (bt:with-lock-held ((%ws-lock sub)) (%listeners sub)))
     (ignore-errors (funcall fn))))
