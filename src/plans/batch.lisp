@@ -69,8 +69,9 @@ every step succeeded."
     (:method ("thesis" "voting" "cop" "spiral") :thesis)
     (:sensor ("ideal" "realistic") :ideal) (:scale ("thesis" "airplane") :thesis)
     (:json :string nil) (:log :string nil) (:figures :string "results/")
-    (:workers :integer 2) (:no-figures :flag nil))
-  "Options of scripts/experiment push-adjust.")
+    (:workers :integer 2) (:no-figures :flag nil) (:physics-rate :integer 1000))
+  "Options of scripts/experiment push-adjust (--physics-rate: physics steps
+per second of the metre-scale rig, *THESIS-RIG-PHYSICS-RATE*).")
 
 (defun experiment-push-adjust (args)
   (let* ((o (parse-command-line args +push-options+))
@@ -78,13 +79,15 @@ every step succeeded."
          (t0 (monotonic-seconds))
          (trials (with-log-file ((getf o :log))
                    (run-trials n (lambda (i)
-                                   (push-adjust-trial :scale (getf o :scale) :method (getf o :method)
-                                                      :sensor (getf o :sensor) :seed (+ seed i)))
+                                   (let ((*thesis-rig-physics-rate* (getf o :physics-rate)))
+                                     (push-adjust-trial :scale (getf o :scale) :method (getf o :method)
+                                                        :sensor (getf o :sensor) :seed (+ seed i))))
                                :label "push-adjust" :workers (getf o :workers))))
          (wall (- (monotonic-seconds) t0))
          (summary (summarise-push-trials trials wall)))
-    (format t "~&~%Push-adjust (thesis Table 4.1): ~(~A~) method, ~(~A~) scale, ~(~A~) sensor, ~D trials from seed ~D~%"
-            (getf o :method) (getf o :scale) (getf o :sensor) n seed)
+    (format t "~&~%Push-adjust (thesis Table 4.1): ~(~A~) method, ~(~A~) scale, ~(~A~) sensor, ~D trials from seed ~D~@[, ~D Hz physics~]~%"
+            (getf o :method) (getf o :scale) (getf o :sensor) n seed
+            (and (eq (getf o :scale) :thesis) (getf o :physics-rate)))
     (format t "~&~12A ~8A ~8A ~8A ~8A ~8A ~9A ~9A~%"
             "success" "push avg" "push med" "push min" "push max" "err mm" "wall s" "sim s")
     (format t "~&~5D/~4A ~8,2F ~8D ~8D ~8D ~8,2F ~9,1F ~9,1F~%"
@@ -117,6 +120,9 @@ every step succeeded."
                        (append summary
                                (list :method (getf o :method) :scale (getf o :scale)
                                      :sensor (getf o :sensor) :seed seed
+                                     :physics_rate (if (eq (getf o :scale) :thesis)
+                                                       (getf o :physics-rate)
+                                                       1000)
                                      :offsets (mapcar (lambda (tr) (list :dx (getf tr :dx) :dy (getf tr :dy)
                                                                          :pushes (getf tr :pushes)
                                                                          :success (getf tr :success)))

@@ -103,8 +103,9 @@ cavity, 8 mm pin), 2 mm clearance per side each.")
                                offset record-traces)
   "One push-adjust trial: a rig of SCALE (:THESIS or :AIRPLANE — a step of
 *AIRPLANE-PUSH-STEP*, chosen by SEED) with a random target offset drawn from SEED (or
-OFFSET, a cons), pushed with METHOD.  Returns a plist :SUCCESS :PUSHES
-:DX :DY :SIM-S :XY-ERROR-MM :PATH."
+OFFSET, a cons), pushed with METHOD.  Returns a plist :SUCCESS :STEP (the
+airplane step, NIL at thesis scale) :PUSHES :DX :DY :SIM-S :XY-ERROR-MM
+:PATH."
   (let* ((rs (sb-ext:seed-random-state seed))
          (offset (or offset
                      (ecase scale

@@ -34,13 +34,15 @@ angle (thesis §4.1.1), as (DX . DY)."
 whose cavity leaves 6 cm per side (a 0.1 m step always lands within), target
 offsets of 0.3–1.2 m at a random angle, adjustments of 0.1 m.")
 
-(defparameter *thesis-rig-physics-rate* 500
-  "Physics steps per simulated second for the metre-scale rig (the airplane
-rigs keep the sim's 1 kHz).  Half the sim's default: the rig's motions and
-contacts are a hundred times larger, two steps per 4 ms control period
-still resolve them, and the same trials give the same outcomes (seeds
-101-120, thesis method: 20/20 with 27.05 mean pushes at 1 kHz, 20/20 with
-27.00 at 500 Hz) in about half the wall time.")
+(defparameter *thesis-rig-physics-rate* 1000
+  "Physics steps per simulated second for the metre-scale rig (the sim's
+default 1 kHz; the airplane rigs always use it).  A cheaper 500 Hz
+(scripts/experiment push-adjust --physics-rate 500) halves the wall time
+and leaves the thesis method's outcomes as they are (seeds 101-120: 20/20
+and 27.05 mean pushes at 1 kHz, 20/20 and 27.00 at 500 Hz), but not the
+CoP method's (seed 1, 100 trials, ideal: 4.6 mean pushes at 1 kHz, 6.1 at
+500 Hz), so it is not the default.  Bound per trial: worker threads do not
+see a caller's binding.")
 
 (defun thesis-rig (offset)
   "The thesis rig with the target truly at OFFSET (DX . DY) from the origin,
