@@ -554,7 +554,8 @@ MONOTONIC-SECONDS of the last publish."
                                 60)
                    "the sim node did not come up")
                (setf stop-sensor (%start-wrench-thread topic 100))
-               (is (%poll-until (lambda () (> (wrench-received sub) 150)) 10))
+               ;; enough readings for a jitter estimate (+JITTER-MIN-READINGS+)
+               (is (%poll-until (lambda () (> (wrench-received sub) 300)) 15))
                (let ((start (measured-gripper-pose robot)))
                  ;; a normal push (2 cm, 0.4 s) with the sensor alive succeeds
                  (is (eq :finished

@@ -48,17 +48,23 @@ Returns a ROS-ROBOT."
   (let ((c (ros-robot-config robot)))
     (* (config-value c :gate-periods) (config-value c :sensor-period))))
 
+(defconstant +jitter-min-readings+ 256
+  "How many readings a wrench subscriber must have seen before SILENCE-LIMIT
+trusts its jitter estimate (before that: the full :SILENCE-SLACK).")
+
 (defun silence-limit (robot)
   "How long (s) the wrench stream of the ROS-ROBOT ROBOT may be silent
 before a guarded motion fails: the gate (:GATE-PERIODS × :SENSOR-PERIOD)
 plus a slack sized from the delivery jitter observed lately — twice the
 excess of the longest of the last +GAP-WINDOW+ inter-arrival gaps (about
 10 s at 100 Hz) over the period, at least two periods, at most
-:SILENCE-SLACK (also used before any reading came)."
+:SILENCE-SLACK (used as it is until +JITTER-MIN-READINGS+ readings came)."
   (let* ((c (ros-robot-config robot))
          (period (config-value c :sensor-period))
          (cap (config-value c :silence-slack))
-         (gap (wrench-max-recent-gap (ros-robot-wrench robot))))
+         (sub (ros-robot-wrench robot))
+         (gap (and (>= (%gap-count sub) +jitter-min-readings+)
+                   (wrench-max-recent-gap sub))))
     (+ (%gate-time robot)
        (if gap (min cap (max (* 2 period) (* 2 (- gap period)))) cap))))
 
