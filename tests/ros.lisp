@@ -103,19 +103,6 @@
   (signals bad-motion-message
     (decode-motion-result "{\"protocol\":1,\"id\":1,\"status\":\"fine\"}")))
 
-(test ros.private-parameters-override-the-configuration
-  (with-timeout-and-leak-check (30)
-    (with-ros-world (spawn)
-      (roslisp:set-param "~wrench_topic" "/robot/ft/wrench")
-      (roslisp:set-param "~zeroing_timeout" 3)
-      (unwind-protect
-           (let ((c (config-from-parameters (%config))))
-             (is (equal "/robot/ft/wrench" (config-value c :wrench-topic)))
-             (is (eql 3d0 (config-value c :zeroing-timeout)))
-             (is (equal "tool_frame" (config-value c :tool-frame))))
-        (roslisp:delete-param "~wrench_topic")
-        (roslisp:delete-param "~zeroing_timeout")))))
-
 (test config.rejects-unknown-keys
   (signals invalid-argument (make-ros-config :wrench-topik "/x"))
   (is (equal "/ft/wrench" (config-value (make-ros-config) :wrench-topic)))
@@ -198,6 +185,20 @@ another process)."
 registered with it; SPAWN names a function starting a sim node with the
 given command-line strings (stopped by pid afterwards)."
   `(call-with-ros-world (lambda (,spawn) (declare (ignorable ,spawn)) ,@body)))
+
+;; after WITH-ROS-WORLD: a macro must be defined before a test that uses it is compiled
+(test ros.private-parameters-override-the-configuration
+  (with-timeout-and-leak-check (30)
+    (with-ros-world (spawn)
+      (roslisp:set-param "~wrench_topic" "/robot/ft/wrench")
+      (roslisp:set-param "~zeroing_timeout" 3)
+      (unwind-protect
+           (let ((c (config-from-parameters (%config))))
+             (is (equal "/robot/ft/wrench" (config-value c :wrench-topic)))
+             (is (eql 3d0 (config-value c :zeroing-timeout)))
+             (is (equal "tool_frame" (config-value c :tool-frame))))
+        (roslisp:delete-param "~wrench_topic")
+        (roslisp:delete-param "~zeroing_timeout")))))
 
 (test ros.master-absent-is-a-typed-error-naming-the-uri
   (let* ((port (free-port))
