@@ -135,6 +135,7 @@
   :components ((:file "package")
                (:file "trajectories")
                (:file "classifiers")
+               (:file "probe-classifier")
                (:file "voting")
                (:file "cop-search")
                (:file "motions")

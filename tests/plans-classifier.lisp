@@ -123,9 +123,9 @@ passes the threshold."
 
 ;;; Short simulated pushes (realistic sensor), one per scenario and direction
 
-(defun %push (scenario class magnitude seed)
+(defun %push (scenario class magnitude seed &key probe)
   (classifier-trial :scenario scenario :class class :magnitude magnitude
-                    :sensor :realistic :seed seed))
+                    :sensor :realistic :seed seed :probe probe))
 
 (fiveam:test classifier.simulated-pushes-per-airplane-step
   "On the simulated robot with the realistic sensor the improved classifier
@@ -167,13 +167,14 @@ within 2 mm of its axis — no direction to read (thesis §4.1.2's failure)."
 (fiveam:test classifier.summary-separates-airplane-from-the-metre-rig
   "CLASSIFIER-SUMMARY counts per scenario, over the airplane steps (all but
 the metre rig) and over everything; NIL answers count as wrong; the JSON's
-ACCURACY is the improved classifier over the airplane steps."
+ACCURACY is the probing classifier over the airplane steps, PUSHES its mean
+pushes per classification there."
   (let* ((results (list (list :scenario :thesis-box :true :+x-off :heuristic :-x-off
-                              :heuristic-ref :-x-off :cop :+x-off)
+                              :heuristic-ref :-x-off :cop :+x-off :probe :+x-off :probe-pushes 1)
                         (list :scenario :bolt-through-rear :true :+y-off :heuristic :+y-off
-                              :heuristic-ref :+y-off :cop nil)
+                              :heuristic-ref :+y-off :cop nil :probe :+y-off :probe-pushes 3)
                         (list :scenario :bolt-through-rear :true :-y-off :heuristic :+x-off
-                              :heuristic-ref :-y-off :cop :-y-off)))
+                              :heuristic-ref :-y-off :cop :-y-off :probe :+x-off :probe-pushes 2)))
          (s (classifier-summary results))
          (air (getf s :airplane)) (all (getf s :all)))
     (fiveam:is (= 2 (getf air :n)))
@@ -187,7 +188,121 @@ ACCURACY is the improved classifier over the airplane steps."
                       (getf (getf air :cop) :confusion)))
     (fiveam:is (equal '(:thesis-box :bolt-through-rear)
                       (mapcar (lambda (b) (getf b :scenario)) (getf s :scenarios))))
+    (fiveam:is (approx= 2.5d0 (getf air :pushes)))
+    (fiveam:is (approx= 2d0 (getf all :pushes)))
     (let ((json (classifier-json s :sensor :realistic :trials 1 :seed 1 :wall 0d0)))
       (fiveam:is (approx= 0.5d0 (getf json :accuracy)))
+      (fiveam:is (approx= 0.5d0 (getf json :cop_accuracy)))
+      (fiveam:is (approx= 2.5d0 (getf json :pushes)))
       (fiveam:is (approx= 0.5d0 (getf json :heuristic_accuracy)))
       (fiveam:is (approx= (/ 2d0 3) (getf json :accuracy_all))))))
+
+;;; The probing classifier (probe-classifier.lisp)
+
+(defun %pose (x y z) (make-pose (make-3d-vector x y z) (make-identity-rotation)))
+
+(defparameter *plate*
+  ;; a 30 x 36 x 10 mm block, top at z 0.01, with a 12 mm square hole at
+  ;; its centre (four boxes, as the airplane's plate-with-hole)
+  (list :compound
+        (list (%pose -0.0105d0 0 0.005d0) '(:box 0.009d0 0.036d0 0.01d0))
+        (list (%pose 0.0105d0 0 0.005d0) '(:box 0.009d0 0.036d0 0.01d0))
+        (list (%pose 0 -0.012d0 0.005d0) '(:box 0.012d0 0.012d0 0.01d0))
+        (list (%pose 0 0.012d0 0.005d0) '(:box 0.012d0 0.012d0 0.01d0))))
+
+(defparameter *peg* '(:cylinder 0.004d0 0.02d0)
+  "An 8 mm peg 20 mm long, frame at its centre.")
+
+(defun %peg-model ()
+  ;; seated: the peg's tip 4 mm above the plate's underside, its frame 10 mm higher
+  (make-contact-model *peg* (%pose 0 0 0.014d0) *plate* (%pose 0 0 0)
+                      :radius 0.035d0 :cell 0.001d0 :sample 0.0005d0 :extent 0.006d0))
+
+(fiveam:test probe.vertical-extent-of-shapes
+  "The vertical line through a point meets a box, an upright cylinder, a box
+turned on its side and a compound where their geometry says, and misses
+beside them."
+  (multiple-value-bind (lo hi) (shape-vertical-extent '(:box 0.02d0 0.02d0 0.01d0) (%pose 0 0 0.005d0) 0.009d0 0)
+    (fiveam:is (approx= lo 0d0 1d-12))
+    (fiveam:is (approx= hi 0.01d0 1d-12)))
+  (fiveam:is (null (shape-vertical-extent '(:box 0.02d0 0.02d0 0.01d0) (%pose 0 0 0.005d0) 0.011d0 0)))
+  (multiple-value-bind (lo hi) (shape-vertical-extent *peg* (%pose 0 0 0.014d0) 0.003d0 0)
+    (fiveam:is (approx= lo 0.004d0 1d-12))
+    (fiveam:is (approx= hi 0.024d0 1d-12)))
+  (fiveam:is (null (shape-vertical-extent *peg* (%pose 0 0 0.014d0) 0.003d0 0.003d0)))
+  ;; a 40 mm long, 10 mm thick box turned 90° about x: 40 mm tall
+  (multiple-value-bind (lo hi)
+      (shape-vertical-extent '(:box 0.01d0 0.04d0 0.01d0)
+                             (make-pose (make-3d-vector 0 0 0.02d0)
+                                        (axis-angle->quaternion (make-3d-vector 1 0 0) (/ pi 2)))
+                             0 0.004d0)
+    (fiveam:is (approx= lo 0d0 1d-9))
+    (fiveam:is (approx= hi 0.04d0 1d-9)))
+  (multiple-value-bind (lo hi) (shape-vertical-extent *plate* (%pose 0 0 0) 0 0.01d0)
+    (fiveam:is (approx= lo 0d0 1d-12))
+    (fiveam:is (approx= hi 0.01d0 1d-12)))
+  (fiveam:is (null (shape-vertical-extent *plate* (%pose 0 0 0) 0 0)))
+  (fiveam:signals assembly-error (shape-vertical-extent '(:sphere 0.01d0) (%pose 0 0 0) 0 0)))
+
+(fiveam:test probe.contact-model-of-a-peg-on-a-plate
+  "The contact model of a peg over a plate with a hole: centred it goes in
+(meets nothing before its seat); on the flat top it stops 6 mm up and
+presses about its axis; beside the hole it tips onto the hole's edge on the
+far side; over the outer edge onto the edge toward the hole; off the plate
+it meets nothing."
+  (let ((m (%peg-model)))
+    (fiveam:is (<= (contact-model-predict m 0 0) 0d0))
+    (multiple-value-bind (gap rx ry) (contact-model-predict m 0.012d0 0)
+      (fiveam:is (approx= gap 0.006d0 1d-9))
+      (fiveam:is (approx= rx 0d0 1d-9))
+      (fiveam:is (approx= ry 0d0 1d-9)))
+    (multiple-value-bind (gap rx) (contact-model-predict m 0.004d0 0)
+      (fiveam:is (approx= gap 0.006d0 1d-9))
+      (fiveam:is (approx= rx 0.002d0 0.0006d0)))
+    (multiple-value-bind (gap rx ry) (contact-model-predict m 0 0.02d0)
+      (fiveam:is (approx= gap 0.006d0 1d-9))
+      (fiveam:is (approx= rx 0d0 0.0006d0))
+      (fiveam:is (approx= ry -0.002d0 0.0006d0)))
+    (fiveam:is (approx= -1d0 (contact-model-predict m 0.025d0 0)))
+    (fiveam:is (null (contact-model-predict m 0.1d0 0)))))
+
+(defun %model-reading (m dx dy)
+  (multiple-value-bind (gap rx ry) (contact-model-predict m dx dy)
+    (if (> gap 0d0) (list :contact (+ 0.1d0 gap) rx ry) (list :none))))
+
+(fiveam:test probe.outer-edge-needs-a-second-push
+  "A peg 20 mm off along +y overhangs the plate's outer edge and presses
+toward the hole, exactly as one 8 mm off along -y presses beside the hole's
+edge: after that one reading no class is sure, and the plain peg rule
+reads -y.  The probe chosen by expected entropy (a sideways shift of the
+set offered) and its predicted reading then make +y sure."
+  (let* ((m (%peg-model))
+         (b (make-probe-belief m :radius 0.025d0))
+         (shifts (loop for k in '(0.003d0 0.006d0 0.009d0)
+                       append (list (cons k 0d0) (cons (- k) 0d0) (cons 0d0 k) (cons 0d0 (- k))))))
+    (probe-belief-observe b 0d0 0d0 (%model-reading m 0d0 0.02d0))
+    (let ((classes (probe-belief-classes b)))
+      (fiveam:is (< (getf classes :+y-off) 0.8d0))
+      (fiveam:is (> (getf classes :-y-off) 0.1d0) "the hole edge explains it too: ~A" classes))
+    ;; the centred candidate belongs to no class
+    (fiveam:is (< 0.99d0 (loop for (nil p) on (probe-belief-classes b) by #'cddr sum p) 1.000001d0))
+    (loop repeat 3
+          while (< (nth-value 1 (probe-belief-best b)) 0.8d0)
+          do (let ((s (choose-probe-shift b shifts)))
+               (fiveam:is (member s shifts :test #'equalp))
+               (setf shifts (remove s shifts :test #'equalp))
+               (probe-belief-observe b (car s) (cdr s)
+                                     (%model-reading m (car s) (+ 0.02d0 (cdr s))))))
+    (multiple-value-bind (class p) (probe-belief-best b)
+      (fiveam:is (eq :+y-off class))
+      (fiveam:is (>= p 0.8d0)))))
+
+(fiveam:test probe.simulated-bolt-beyond-the-hole
+  "On the simulated robot (realistic sensor) the bolt 15 mm off along +x
+sits flat on the block, where the centre of pressure has no direction; the
+probing classifier pushes again aside and reads +x (more than one push)."
+  (with-timeout-and-leak-check (120)
+    (let ((r (%push :bolt-through-rear :+x-off 0.015d0 23 :probe t)))
+      (fiveam:is (eq :+x-off (getf r :probe)) "read ~A after ~A pushes" (getf r :probe)
+                 (getf r :probe-pushes))
+      (fiveam:is (> (getf r :probe-pushes) 1)))))

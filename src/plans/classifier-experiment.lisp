@@ -160,8 +160,9 @@ gripper's true offset), :ESTIMATE (DX . DY), :FZ and :TRACE."
 (defun %probe-trial (rig traj cop-class first-reading contact-on ref
                      &key low-force high-force samples settle (robot *robot*))
   "The probing classifier after the re-tared push (FIRST-READING): keep
-COP-CLASS when the believed geometry gives it probability :CONFIDENCE of
-*PROBE-SETTINGS*, else probe — lift the rig's hop, shift sideways by the
+COP-CLASS when its centre of pressure lies at least twice the rig's
+clearance from the part's axis, or when the believed geometry gives it
+probability :CONFIDENCE of *PROBE-SETTINGS*; else probe — lift the rig's hop, shift sideways by the
 most telling of RIG-PROBE-SHIFTS, re-tare, push, press, read — until one
 class is that probable.  Returns (:PROBE class :PROBE-P p :PROBE-PUSHES n
 :PROBE-SHIFTS shifts), N counting the re-tared push."
@@ -171,7 +172,13 @@ class is that probable.  Returns (:PROBE class :PROBE-P p :PROBE-PUSHES n
                     0d0 0d0 first-reading))
            (classes (probe-belief-classes belief))
            (pushes 1) (shifts '()))
-      (if (and cop-class (>= (getf classes cop-class) confidence))
+      (if (and cop-class
+               (or (>= (getf classes cop-class) confidence)
+                   ;; a contact further than twice the clearance from the
+                   ;; part's axis is the part's own feature on the target's
+                   ;; edge: the plain reading stands, no probe
+                   (>= (sqrt (+ (expt (third first-reading) 2) (expt (fourth first-reading) 2)))
+                       (* 2 (ensure-double (getf rig :clearance))))))
           (list :probe cop-class :probe-p (getf classes cop-class) :probe-pushes 1 :probe-shifts '())
           (let ((hop (ensure-double (getf rig :hop 0.012d0))))
             (loop repeat max-probes

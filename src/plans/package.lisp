@@ -30,6 +30,11 @@ voters, trajectories) need no robot.")
    #:task-wrench-tx #:task-wrench-ty #:task-wrench-tz
    #:wrench->task-wrench #:average-task-wrenches #:task-wrench-about
    #:centre-of-pressure #:cop-offset-estimate #:cop-classify #:classify-wrench
+   ;; the probing classifier
+   #:shape-vertical-extent #:contact-model #:make-contact-model #:contact-model-predict
+   #:probe-belief #:make-probe-belief #:probe-belief-observe #:probe-belief-classes
+   #:probe-belief-best #:choose-probe-shift #:*probe-noise* #:*probe-sample*
+   #:*probe-contact-band* #:*probe-settings* #:rig-contact-model #:rig-probe-shifts
    #:vector->offset-class #:sensor-relative-reference
    ;; voting
    #:voter #:make-dominance-voter #:make-plurality-voter #:make-bayes-voter

@@ -298,7 +298,7 @@ BELIEF."
         (when c (incf (aref acc c) (aref weights k)))))
     (loop for v across acc when (> v 0d0) sum (let ((p (/ v s))) (- (* p (log p)))))))
 
-(defun choose-probe-shift (belief shifts &key (keep 200))
+(defun choose-probe-shift (belief shifts &key (keep 150))
   "Of SHIFTS (a list of (SX . SY), m), the sideways shift whose push is
 expected to leave the least uncertainty about the offset class: each of
 the KEEP most probable candidates in turn is taken as the truth, its
