@@ -169,7 +169,8 @@ direction and magnitude.")
                        (classifier-json summary :sensor (getf o :sensor) :trials (getf o :trials)
                                                 :seed (getf o :seed) :wall wall)))
     (list :heuristic (%accuracy (getf summary :airplane) :heuristic)
-          :cop (%accuracy (getf summary :airplane) :cop))))
+          :cop (%accuracy (getf summary :airplane) :cop)
+          :probe (%accuracy (getf summary :airplane) :probe))))
 
 ;;; scripts/experiment touch (src/plans/touch-experiment.lisp)
 

@@ -317,8 +317,8 @@ everything)."
         do (format stream "  ~11A ~S~%" title (getf (getf (getf summary :airplane) key) :confusion))))
 
 (defun classifier-figures (summary results dir)
-  "Write Fig. 4.5 (airplane confusion matrices of the thesis heuristic and
-the improved classifier) and Appendix A (per scenario, one force trace per
+  "Write Fig. 4.5 (airplane confusion matrices of the thesis heuristic, the
+improved and the probing classifier) and Appendix A (per scenario, one force trace per
 offset direction) into DIR.  Returns the files written; a missing gnuplot
 is reported on *ERROR-OUTPUT*, not fatal."
   (let ((airplane (getf summary :airplane)) (files '()))
@@ -331,6 +331,9 @@ is reported on *ERROR-OUTPUT*, not fatal."
       (safe (lambda () (plot-confusion-matrix (getf (getf airplane :cop) :confusion) dir
                                               :name "fig-4-5-confusion-cop"
                                               :title "Improved (re-tared centre of pressure), airplane steps")))
+      (safe (lambda () (plot-confusion-matrix (getf (getf airplane :probe) :confusion) dir
+                                              :name "fig-4-5-confusion-probing"
+                                              :title "Probing classifier (CoP + probe pushes), airplane steps")))
       (dolist (sc (remove-duplicates (mapcar (lambda (r) (getf r :scenario)) results) :from-end t))
         (let ((traces (loop for class in +offset-classes+
                             for r = (find-if (lambda (r) (and (eq (getf r :scenario) sc)
