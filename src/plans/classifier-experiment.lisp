@@ -166,7 +166,8 @@ probability :CONFIDENCE of *PROBE-SETTINGS*; else probe — lift the rig's hop, 
 most telling of RIG-PROBE-SHIFTS, re-tare, push, press, read — until one
 class is that probable.  Returns (:PROBE class :PROBE-P p :PROBE-PUSHES n
 :PROBE-SHIFTS shifts), N counting the re-tared push."
-  (destructuring-bind (&key confidence max-probes) *probe-settings*
+  (let ((confidence (getf *probe-settings* :confidence 0.8d0))
+        (max-probes (getf *probe-settings* :max-probes 3)))
     (let* ((belief (probe-belief-observe
                     (make-probe-belief (rig-contact-model rig) :radius (getf rig :search-radius))
                     0d0 0d0 first-reading))

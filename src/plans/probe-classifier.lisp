@@ -226,7 +226,9 @@ gripper's sideways shift for that push (m)."
   "Log-likelihood of one READING made with the gripper shifted (SX SY), for
 the gripper truly off by (CX CY); REF is the reference contact (SX SY Z) the
 contact heights are compared with, or NIL."
-  (destructuring-bind (&key cop height reach softness outlier) *probe-noise*
+  (let ((cop (getf *probe-noise* :cop 0.0012d0)) (height (getf *probe-noise* :height 0.0015d0))
+        (reach (getf *probe-noise* :reach 0d0)) (softness (getf *probe-noise* :softness 0.0007d0))
+        (outlier (getf *probe-noise* :outlier 0.05d0)))
     (multiple-value-bind (gap rx ry) (contact-model-predict model (+ cx sx) (+ cy sy))
       (let* ((gap (or gap -1d0))
              (pc (/ 1d0 (+ 1d0 (exp (min 50d0 (/ (- reach gap) softness)))))))
