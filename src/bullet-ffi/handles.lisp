@@ -53,9 +53,13 @@ destroyed nor freed with its world).  Any thread may ask.")
 
 (defmacro %masked (&body body)
   "Run BODY with every IEEE float trap masked (Bullet computes with NaN and
-infinities internally; SBCL would trap on them)."
-  `(sb-int:with-float-traps-masked (:overflow :invalid :divide-by-zero :inexact :underflow)
-     ,@body))
+infinities internally; SBCL would trap on them) and with interrupts
+deferred: an evaporation (SB-THREAD:INTERRUPT-THREAD from PURSUE) must never
+unwind through C++ frames, which leaves Bullet's state half-updated and
+crashes a later call.  The interrupt is delivered when the call returns."
+  `(sb-sys:without-interrupts
+     (sb-int:with-float-traps-masked (:overflow :invalid :divide-by-zero :inexact :underflow)
+       ,@body)))
 
 (defun %signal-failure (operation status)
   (error 'bullet-error :operation operation :status status
