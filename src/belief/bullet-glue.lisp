@@ -123,3 +123,14 @@ POINT-A POINT-B), NORMAL pointing from B towards A."
                                                      assembly.%bullet:+geometry-exact+ out))
     (let ((r (%read-cp out 0)))
       (values (cp-distance r) (cp-normal r) (cp-point-a r) (cp-point-b r)))))
+
+(defun %exact-distance-into (shape-a pa shape-b pb out)
+  "Raw form of %EXACT-DISTANCE for the estimators' inner loop: the poses are
+already written (x y z qx qy qz qw) in the foreign double buffers PA and PB;
+the answer is left in the 10-double buffer OUT as distance, normal (B towards
+A), point on A, point on B.  Conses nothing."
+  (bullet::%call 'exact-distance
+                 (assembly.%bullet:convex-distance (bullet::%ptr shape-a 'exact-distance) pa
+                                                   (bullet::%ptr shape-b 'exact-distance) pb
+                                                   assembly.%bullet:+geometry-exact+ out))
+  out)
