@@ -58,7 +58,7 @@ Writes NAME.dat/.gp/.png under DIRECTORY; returns the PNG path."
                         "set size square; set grid"
                         (format nil "plot '~A' using 1:2:(0.5+sqrt($3)/2):($4>0?$3:1/0) with points pt 7 ps variable palette title 'success (size, colour: pushes)', \\"
                                 (file-namestring dat))
-                        (format nil "     '~A' using 1:2:($4>0?1/0:1) with points pt 2 ps 2 lc rgb 'red' title 'failure'"
+                        (format nil "     '~A' using ($4>0?1/0:$1):2 with points pt 2 ps 2 lc rgb 'red' title 'failure'"
                                 (file-namestring dat))))
     (run-gnuplot gp)
     png))
