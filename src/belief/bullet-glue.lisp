@@ -124,13 +124,38 @@ POINT-A POINT-B), NORMAL pointing from B towards A."
     (let ((r (%read-cp out 0)))
       (values (cp-distance r) (cp-normal r) (cp-point-a r) (cp-point-b r)))))
 
-(defun %exact-distance-into (shape-a pa shape-b pb out)
-  "Raw form of %EXACT-DISTANCE for the estimators' inner loop: the poses are
-already written (x y z qx qy qz qw) in the foreign double buffers PA and PB;
-the answer is left in the 10-double buffer OUT as distance, normal (B towards
-A), point on A, point on B.  Conses nothing."
-  (bullet::%call 'exact-distance
-                 (assembly.%bullet:convex-distance (bullet::%ptr shape-a 'exact-distance) pa
-                                                   (bullet::%ptr shape-b 'exact-distance) pb
-                                                   assembly.%bullet:+geometry-exact+ out))
-  out)
+;;; The exact estimator's inner loop asks for many distances between the same
+;;; two shapes in a row.  Masking float traps costs two FPU mode switches per
+;;; shim call, more than the Lisp side of a query, so the loop enters the
+;;; masked, interrupt-deferred state once for all its queries.
+
+(defmacro %with-exact-queries ((query shape-a shape-b) &body body)
+  "Run BODY with QUERY bound to a local function (QUERY PA PB OUT): the
+signed distance between the nominal (margin-free) surfaces of the convex
+shapes SHAPE-A and SHAPE-B at the poses written (x y z qx qy qz qw) in the
+foreign double buffers PA and PB, left in the 10-double buffer OUT as
+distance, normal (B towards A), point on A, point on B.  As the bullet
+layer's per-call wrapper does, float traps are masked and interrupts deferred
+(so an evaporation never unwinds through C++ frames), but once for all of
+BODY: BODY must be short, pure arithmetic around the queries.  A failing
+query leaves BODY and then signals BULLET-ERROR."
+  (let ((a (gensym "A")) (b (gensym "B")) (status (gensym "STATUS")) (outer (gensym "OUTER")))
+    `(let ((,a (bullet::%ptr ,shape-a 'exact-distance))
+           (,b (bullet::%ptr ,shape-b 'exact-distance))
+           (,status 0))
+       (declare (fixnum ,status))
+       (multiple-value-prog1
+           (block ,outer
+             (sb-sys:without-interrupts
+               (sb-int:with-float-traps-masked (:overflow :invalid :divide-by-zero :inexact
+                                                :underflow)
+                 (flet ((,query (pa pb out)
+                          (setf ,status (assembly.%bullet:convex-distance
+                                         ,a pa ,b pb assembly.%bullet:+geometry-exact+ out))
+                          (unless (zerop ,status) (return-from ,outer nil))
+                          out))
+                   (declare (inline ,query))
+                   ,@body))))
+         (unless (zerop ,status)
+           (bullet::%signal-failure 'exact-distance ,status))))))
+
