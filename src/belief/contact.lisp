@@ -140,9 +140,16 @@ OFFSET-TOO-BIG when no step touches.  BELIEF itself is not changed."
                                       (tf:v* (tf:v- hi lo) 0.5d0))))
                       (%shape-leaves (%world-shape belief shape)))))))
 
-(defun %world-aabb (pose piece)
-  "World AABB of PIECE placed by POSE∘local, as (values CX CY CZ HX HY HZ),
-centre and half extents as double-floats (no consing beyond the transform)."
+(defstruct (placed (:constructor %make-placed (shape tfm cx cy cz hx hy hz)))
+  "A convex piece placed in the world for one estimate: its Bullet SHAPE, the
+TRANSFORM TFM from piece to world coordinates and its world AABB (centre CX
+CY CZ, half extents HX HY HZ)."
+  shape tfm
+  (cx 0d0 :type double-float) (cy 0d0 :type double-float) (cz 0d0 :type double-float)
+  (hx 0d0 :type double-float) (hy 0d0 :type double-float) (hz 0d0 :type double-float))
+
+(defun %place-piece (pose piece)
+  "PIECE placed by POSE∘local, its world transform and AABB computed once."
   (let* ((tfm (tf:transform* pose (piece-local piece)))
          (c (tf:transform-point tfm (piece-center piece)))
          (q (tf:rotation tfm))
@@ -151,33 +158,31 @@ centre and half extents as double-floats (no consing beyond the transform)."
            (hx (tf:x h)) (hy (tf:y h)) (hz (tf:z h))
            (s (/ 2d0 (+ (* qx qx) (* qy qy) (* qz qz) (* qw qw)))))
       (declare (double-float qx qy qz qw hx hy hz s))
-      ;; |R|·h, R the rotation matrix of Q (rows as TF:QUATERNION->MATRIX)
-      (values (tf:x c) (tf:y c) (tf:z c)
-              (+ (* (abs (- 1d0 (* s (+ (* qy qy) (* qz qz))))) hx)
-                 (* (abs (* s (- (* qx qy) (* qw qz)))) hy)
-                 (* (abs (* s (+ (* qx qz) (* qw qy)))) hz))
-              (+ (* (abs (* s (+ (* qx qy) (* qw qz)))) hx)
-                 (* (abs (- 1d0 (* s (+ (* qx qx) (* qz qz))))) hy)
-                 (* (abs (* s (- (* qy qz) (* qw qx)))) hz))
-              (+ (* (abs (* s (- (* qx qz) (* qw qy)))) hx)
-                 (* (abs (* s (+ (* qy qz) (* qw qx)))) hy)
-                 (* (abs (- 1d0 (* s (+ (* qx qx) (* qy qy))))) hz))))))
+      ;; half extents |R|·h, R the rotation matrix of Q (as TF:QUATERNION->MATRIX)
+      (%make-placed (piece-shape piece) tfm (tf:x c) (tf:y c) (tf:z c)
+                    (+ (* (abs (- 1d0 (* s (+ (* qy qy) (* qz qz))))) hx)
+                       (* (abs (* s (- (* qx qy) (* qw qz)))) hy)
+                       (* (abs (* s (+ (* qx qz) (* qw qy)))) hz))
+                    (+ (* (abs (* s (+ (* qx qy) (* qw qz)))) hx)
+                       (* (abs (- 1d0 (* s (+ (* qx qx) (* qz qz))))) hy)
+                       (* (abs (* s (- (* qy qz) (* qw qx)))) hz))
+                    (+ (* (abs (* s (- (* qx qz) (* qw qy)))) hx)
+                       (* (abs (* s (+ (* qy qz) (* qw qx)))) hy)
+                       (* (abs (- 1d0 (* s (+ (* qx qx) (* qy qy))))) hz))))))
 
-(defun %swept-overlap-p (mpose mpiece tpose tpiece u t0 t1)
-  "Can MPIECE, swept along U over travel [T0,T1], touch TPIECE?  (AABB test.)"
+(defun %swept-overlap-p (m tp u t0 t1)
+  "Can the placed piece M, swept along U over travel [T0,T1], touch the
+placed piece TP?  (AABB test.)"
   (declare (double-float t0 t1))
-  (multiple-value-bind (mcx mcy mcz mhx mhy mhz) (%world-aabb mpose mpiece)
-    (multiple-value-bind (tcx tcy tcz thx thy thz) (%world-aabb tpose tpiece)
-      (declare (double-float mcx mcy mcz mhx mhy mhz tcx tcy tcz thx thy thz))
-      (flet ((axis (mc mh tc th u)
-               (declare (double-float mc mh tc th u))
-               (let ((lo (- (+ mc (min (* u t0) (* u t1))) mh 1d-6))
-                     (hi (+ (+ mc (max (* u t0) (* u t1))) mh 1d-6)))
-                 (and (<= lo (+ tc th)) (>= hi (- tc th))))))
-        (declare (inline axis))
-        (and (axis mcx mhx tcx thx (tf:x u))
-             (axis mcy mhy tcy thy (tf:y u))
-             (axis mcz mhz tcz thz (tf:z u)))))))
+  (flet ((axis (mc mh tc th u)
+           (declare (double-float mc mh tc th u))
+           (let ((lo (- (+ mc (min (* u t0) (* u t1))) mh 1d-6))
+                 (hi (+ (+ mc (max (* u t0) (* u t1))) mh 1d-6)))
+             (and (<= lo (+ tc th)) (>= hi (- tc th))))))
+    (declare (inline axis))
+    (and (axis (placed-cx m) (placed-hx m) (placed-cx tp) (placed-hx tp) (tf:x u))
+         (axis (placed-cy m) (placed-hy m) (placed-cy tp) (placed-hy tp) (tf:y u))
+         (axis (placed-cz m) (placed-hz m) (placed-cz tp) (placed-hz tp) (tf:z u)))))
 
 (defparameter *exact-standoff* 1d-5
   "Distance (metres) EXACT-CONTACT-POINT aims to stop short of contact, so
@@ -196,8 +201,8 @@ last few micrometres are taken by a final Newton prediction.")
           (cffi:mem-aref ptr :double 6) (tf:w q))
     ptr))
 
-(defun %advance-pair (mpose mpiece tpose tpiece u t0 tlimit)
-  "Conservative advancement of one convex pair.  Returns (values STATUS TRAVEL
+(defun %advance-pair (m tp u t0 tlimit)
+  "Conservative advancement of the placed convex pieces M (moving) and TP.  Returns (values STATUS TRAVEL
 POINT-ON-TARGET QUERIES), STATUS :HIT, :OVERLAP (at T0) or NIL (no contact
 before TLIMIT).  d(t) is convex for a convex pair, so every Newton step
 t + d/closing stays at or before the first contact; we aim STANDOFF short
@@ -206,12 +211,12 @@ Both piece poses are written to foreign buffers once; a step only rewrites
 the moving piece's position (shifting the object by s·U shifts every piece
 by s·U), so the loop conses nothing until it answers."
   (declare (double-float t0 tlimit))
-  (let* ((tpw (tf:transform* tpose (piece-local tpiece)))
-         (mpw (tf:transform* mpose (piece-local mpiece)))
+  (let* ((tpw (placed-tfm tp))
+         (mpw (placed-tfm m))
          (mo (tf:translation mpw))
          (ox (tf:x mo)) (oy (tf:y mo)) (oz (tf:z mo))
          (ux (tf:x u)) (uy (tf:y u)) (uz (tf:z u))
-         (mshape (piece-shape mpiece)) (tshape (piece-shape tpiece))
+         (mshape (placed-shape m)) (tshape (placed-shape tp))
          (standoff (float *exact-standoff* 1d0))
          (max-queries *exact-max-iterations*)
          (travel t0)
@@ -270,23 +275,24 @@ when the shapes already overlap at its start.  Changes nothing."
       (with-belief-lock (belief)
         (let ((tobj (%object belief target)))
           (multiple-value-bind (shape mpose) (%moving belief moving pose)
-            (let ((mpieces (%pieces belief shape))
-                  (tpieces (%pieces belief (obj-shape tobj)))
-                  (tpose (obj-pose tobj))
+            (let ((tplaced (let ((tpose (obj-pose tobj)))
+                             (mapcar (lambda (piece) (%place-piece tpose piece))
+                                     (%pieces belief (obj-shape tobj)))))
                   (best nil) (best-point nil) (queries 0))
-              (dolist (mp mpieces)
-                (dolist (tp tpieces)
-                  (when (%swept-overlap-p mpose mp tpose tp u t0 (or best t1))
-                    (multiple-value-bind (status travel point n)
-                        (%advance-pair mpose mp tpose tp u t0 (or best t1))
-                      (incf queries n)
-                      (case status
-                        (:overlap
-                         (error 'offset-too-big :moving moving :target target
-                                                :direction direction
-                                                :reason :overlapping-at-start))
-                        (:hit (when (or (null best) (< travel best))
-                                (setf best travel best-point point))))))))
+              (dolist (mpiece (%pieces belief shape))
+                (let ((mp (%place-piece mpose mpiece)))
+                  (dolist (tp tplaced)
+                    (when (%swept-overlap-p mp tp u t0 (or best t1))
+                      (multiple-value-bind (status travel point n)
+                          (%advance-pair mp tp u t0 (or best t1))
+                        (incf queries n)
+                        (case status
+                          (:overlap
+                           (error 'offset-too-big :moving moving :target target
+                                                  :direction direction
+                                                  :reason :overlapping-at-start))
+                          (:hit (when (or (null best) (< travel best))
+                                  (setf best travel best-point point)))))))))
               (unless best
                 (error 'offset-too-big :moving moving :target target
                                        :direction direction :reason :no-contact))
