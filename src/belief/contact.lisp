@@ -140,35 +140,66 @@ OFFSET-TOO-BIG when no step touches.  BELIEF itself is not changed."
                                       (tf:v* (tf:v- hi lo) 0.5d0))))
                       (%shape-leaves (%world-shape belief shape)))))))
 
-(defstruct (placed (:constructor %make-placed (shape tfm cx cy cz hx hy hz)))
-  "A convex piece placed in the world for one estimate: its Bullet SHAPE, the
-TRANSFORM TFM from piece to world coordinates and its world AABB (centre CX
-CY CZ, half extents HX HY HZ)."
-  shape tfm
+(defstruct (placed (:constructor %make-placed
+                       (shape px py pz qx qy qz qw cx cy cz hx hy hz)))
+  "A convex piece placed in the world for one estimate: its Bullet SHAPE, its
+pose in the world (position PX PY PZ, unit quaternion QX QY QZ QW) and its
+world AABB (centre CX CY CZ, half extents HX HY HZ)."
+  shape
+  (px 0d0 :type double-float) (py 0d0 :type double-float) (pz 0d0 :type double-float)
+  (qx 0d0 :type double-float) (qy 0d0 :type double-float) (qz 0d0 :type double-float)
+  (qw 1d0 :type double-float)
   (cx 0d0 :type double-float) (cy 0d0 :type double-float) (cz 0d0 :type double-float)
   (hx 0d0 :type double-float) (hy 0d0 :type double-float) (hz 0d0 :type double-float))
 
+(defmacro %rotated ((rx ry rz) (qx qy qz qw) (vx vy vz) &body body)
+  "Bind RX RY RZ to the vector (VX VY VZ) rotated by the unit quaternion
+(QX QY QZ QW): v + w·t + q×t with t = 2 q×v."
+  (let ((tx (gensym "TX")) (ty (gensym "TY")) (tz (gensym "TZ")))
+    `(let* ((,tx (* 2d0 (- (* ,qy ,vz) (* ,qz ,vy))))
+            (,ty (* 2d0 (- (* ,qz ,vx) (* ,qx ,vz))))
+            (,tz (* 2d0 (- (* ,qx ,vy) (* ,qy ,vx))))
+            (,rx (+ ,vx (* ,qw ,tx) (- (* ,qy ,tz) (* ,qz ,ty))))
+            (,ry (+ ,vy (* ,qw ,ty) (- (* ,qz ,tx) (* ,qx ,tz))))
+            (,rz (+ ,vz (* ,qw ,tz) (- (* ,qx ,ty) (* ,qy ,tx)))))
+       (declare (double-float ,tx ,ty ,tz ,rx ,ry ,rz))
+       ,@body)))
+
 (defun %place-piece (pose piece)
-  "PIECE placed by POSE∘local, its world transform and AABB computed once."
-  (let* ((tfm (tf:transform* pose (piece-local piece)))
-         (c (tf:transform-point tfm (piece-center piece)))
-         (q (tf:rotation tfm))
-         (h (piece-half piece)))
-    (let* ((qx (tf:x q)) (qy (tf:y q)) (qz (tf:z q)) (qw (tf:w q))
-           (hx (tf:x h)) (hy (tf:y h)) (hz (tf:z h))
-           (s (/ 2d0 (+ (* qx qx) (* qy qy) (* qz qz) (* qw qw)))))
-      (declare (double-float qx qy qz qw hx hy hz s))
-      ;; half extents |R|·h, R the rotation matrix of Q (as TF:QUATERNION->MATRIX)
-      (%make-placed (piece-shape piece) tfm (tf:x c) (tf:y c) (tf:z c)
-                    (+ (* (abs (- 1d0 (* s (+ (* qy qy) (* qz qz))))) hx)
-                       (* (abs (* s (- (* qx qy) (* qw qz)))) hy)
-                       (* (abs (* s (+ (* qx qz) (* qw qy)))) hz))
-                    (+ (* (abs (* s (+ (* qx qy) (* qw qz)))) hx)
-                       (* (abs (- 1d0 (* s (+ (* qx qx) (* qz qz))))) hy)
-                       (* (abs (* s (- (* qy qz) (* qw qx)))) hz))
-                    (+ (* (abs (* s (- (* qx qz) (* qw qy)))) hx)
-                       (* (abs (* s (+ (* qy qz) (* qw qx)))) hy)
-                       (* (abs (- 1d0 (* s (+ (* qx qx) (* qy qy))))) hz))))))
+  "PIECE placed by POSE∘local: its world pose and AABB, computed once per
+estimate in double-floats (the same composition as TF:TRANSFORM*, whose
+rotation is renormalised, without its intermediate objects)."
+  (let* ((o (tf:origin pose)) (q (tf:orientation pose))
+         (local (piece-local piece))
+         (lt (tf:translation local)) (lq (tf:rotation local))
+         (c (piece-center piece)) (h (piece-half piece))
+         (ax (tf:x q)) (ay (tf:y q)) (az (tf:z q)) (aw (tf:w q))
+         (bx (tf:x lq)) (by (tf:y lq)) (bz (tf:z lq)) (bw (tf:w lq)))
+    (declare (double-float ax ay az aw bx by bz bw))
+    (%rotated (lx ly lz) (ax ay az aw) ((tf:x lt) (tf:y lt) (tf:z lt))
+      (let* ((px (+ lx (tf:x o))) (py (+ ly (tf:y o))) (pz (+ lz (tf:z o)))
+             (qw (- (* aw bw) (* ax bx) (* ay by) (* az bz)))
+             (qx (+ (* aw bx) (* ax bw) (* ay bz) (- (* az by))))
+             (qy (+ (* aw by) (- (* ax bz)) (* ay bw) (* az bx)))
+             (qz (+ (* aw bz) (* ax by) (- (* ay bx)) (* az bw)))
+             (n (sqrt (+ (* qx qx) (* qy qy) (* qz qz) (* qw qw)))))
+        (declare (double-float px py pz qw qx qy qz n))
+        (setf qx (/ qx n) qy (/ qy n) qz (/ qz n) qw (/ qw n))
+        (%rotated (cx cy cz) (qx qy qz qw) ((tf:x c) (tf:y c) (tf:z c))
+          (let ((hx (tf:x h)) (hy (tf:y h)) (hz (tf:z h)))
+            (declare (double-float hx hy hz))
+            ;; half extents |R|·h, R the rotation matrix of the unit quaternion
+            (%make-placed (piece-shape piece) px py pz qx qy qz qw
+                          (+ cx px) (+ cy py) (+ cz pz)
+                          (+ (* (abs (- 1d0 (* 2d0 (+ (* qy qy) (* qz qz))))) hx)
+                             (* (abs (* 2d0 (- (* qx qy) (* qw qz)))) hy)
+                             (* (abs (* 2d0 (+ (* qx qz) (* qw qy)))) hz))
+                          (+ (* (abs (* 2d0 (+ (* qx qy) (* qw qz)))) hx)
+                             (* (abs (- 1d0 (* 2d0 (+ (* qx qx) (* qz qz))))) hy)
+                             (* (abs (* 2d0 (- (* qy qz) (* qw qx)))) hz))
+                          (+ (* (abs (* 2d0 (- (* qx qz) (* qw qy)))) hx)
+                             (* (abs (* 2d0 (+ (* qy qz) (* qw qx)))) hy)
+                             (* (abs (- 1d0 (* 2d0 (+ (* qx qx) (* qy qy))))) hz)))))))))
 
 (defun %swept-overlap-p (m tp u t0 t1)
   "Can the placed piece M, swept along U over travel [T0,T1], touch the
@@ -189,17 +220,16 @@ placed piece TP?  (AABB test.)"
 that GJK is never asked about touching shapes (where it degenerates); the
 last few micrometres are taken by a final Newton prediction.")
 
-(defun %transform->buffer (tfm ptr)
-  "Write the transform TFM as x y z qx qy qz qw at the foreign buffer PTR."
-  (let ((o (tf:translation tfm)) (q (tf:rotation tfm)))
-    (setf (cffi:mem-aref ptr :double 0) (tf:x o)
-          (cffi:mem-aref ptr :double 1) (tf:y o)
-          (cffi:mem-aref ptr :double 2) (tf:z o)
-          (cffi:mem-aref ptr :double 3) (tf:x q)
-          (cffi:mem-aref ptr :double 4) (tf:y q)
-          (cffi:mem-aref ptr :double 5) (tf:z q)
-          (cffi:mem-aref ptr :double 6) (tf:w q))
-    ptr))
+(defun %placed->buffer (placed ptr)
+  "Write the world pose of PLACED as x y z qx qy qz qw at the foreign buffer PTR."
+  (setf (cffi:mem-aref ptr :double 0) (placed-px placed)
+        (cffi:mem-aref ptr :double 1) (placed-py placed)
+        (cffi:mem-aref ptr :double 2) (placed-pz placed)
+        (cffi:mem-aref ptr :double 3) (placed-qx placed)
+        (cffi:mem-aref ptr :double 4) (placed-qy placed)
+        (cffi:mem-aref ptr :double 5) (placed-qz placed)
+        (cffi:mem-aref ptr :double 6) (placed-qw placed))
+  ptr)
 
 (defun %advance-pair (m tp u t0 tlimit)
   "Conservative advancement of the placed convex pieces M (moving) and TP.  Returns (values STATUS TRAVEL
@@ -211,10 +241,7 @@ Both piece poses are written to foreign buffers once; a step only rewrites
 the moving piece's position (shifting the object by s·U shifts every piece
 by s·U), so the loop conses nothing until it answers."
   (declare (double-float t0 tlimit))
-  (let* ((tpw (placed-tfm tp))
-         (mpw (placed-tfm m))
-         (mo (tf:translation mpw))
-         (ox (tf:x mo)) (oy (tf:y mo)) (oz (tf:z mo))
+  (let* ((ox (placed-px m)) (oy (placed-py m)) (oz (placed-pz m))
          (ux (tf:x u)) (uy (tf:y u)) (uz (tf:z u))
          (mshape (placed-shape m)) (tshape (placed-shape tp))
          (standoff (float *exact-standoff* 1d0))
@@ -223,8 +250,8 @@ by s·U), so the loop conses nothing until it answers."
          (queries 0))
     (declare (double-float ox oy oz ux uy uz standoff travel) (fixnum queries))
     (cffi:with-foreign-objects ((pa :double 7) (pb :double 7) (out :double 10))
-      (%transform->buffer tpw pb)
-      (%transform->buffer mpw pa)
+      (%placed->buffer tp pb)
+      (%placed->buffer m pa)
       (flet ((point-b ()
                (tf:make-3d-vector (cffi:mem-aref out :double 7) (cffi:mem-aref out :double 8)
                                   (cffi:mem-aref out :double 9))))
