@@ -182,7 +182,7 @@ rotation is renormalised, without its intermediate objects)."
              (qx (+ (* aw bx) (* ax bw) (* ay bz) (- (* az by))))
              (qy (+ (* aw by) (- (* ax bz)) (* ay bw) (* az bx)))
              (qz (+ (* aw bz) (* ax by) (- (* ay bx)) (* az bw)))
-             (n (sqrt (+ (* qx qx) (* qy qy) (* qz qz) (* qw qw)))))
+             (n (sqrt (the (double-float 0d0) (+ (* qx qx) (* qy qy) (* qz qz) (* qw qw))))))
         (declare (double-float px py pz qw qx qy qz n))
         (setf qx (/ qx n) qy (/ qy n) qz (/ qz n) qw (/ qw n))
         (%rotated (cx cy cz) (qx qy qz qw) ((tf:x c) (tf:y c) (tf:z c))
