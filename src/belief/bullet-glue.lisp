@@ -110,25 +110,6 @@ margins as Bullet has them), as CP structures."
                                                   0d0 out +max-contacts+ n))
     (loop for k below (min +max-contacts+ (cffi:mem-ref n :int)) collect (%read-cp out k))))
 
-(defun %exact-distance (shape-a pose-a shape-b pose-b)
-  "Signed distance between the nominal (margin-free) surfaces of the convex
-shapes SHAPE-A at POSE-A and SHAPE-B at POSE-B: (values DISTANCE NORMAL
-POINT-A POINT-B), NORMAL pointing from B towards A."
-  (cffi:with-foreign-objects ((pa :double 7) (pb :double 7) (out :double 10))
-    (bullet::%pose->buffer pose-a pa)
-    (bullet::%pose->buffer pose-b pb)
-    (bullet::%call 'exact-distance
-                   (assembly.%bullet:convex-distance (bullet::%ptr shape-a 'exact-distance) pa
-                                                     (bullet::%ptr shape-b 'exact-distance) pb
-                                                     assembly.%bullet:+geometry-exact+ out))
-    (let ((r (%read-cp out 0)))
-      (values (cp-distance r) (cp-normal r) (cp-point-a r) (cp-point-b r)))))
-
-;;; The exact estimator's inner loop asks for many distances between the same
-;;; two shapes in a row.  Masking float traps costs two FPU mode switches per
-;;; shim call, more than the Lisp side of a query, so the loop enters the
-;;; masked, interrupt-deferred state once for all its queries.
-
 (defmacro %with-exact-queries ((query shape-a shape-b) &body body)
   "Run BODY with QUERY bound to a local function (QUERY PA PB OUT): the
 signed distance between the nominal (margin-free) surfaces of the convex
