@@ -356,36 +356,44 @@ given command-line strings (stopped by pid afterwards)."
                                                    (lambda (m) (setf (value got) (cons (cons :goals m) (value got))))))))
         (unwind-protect
              (progn
-               (publish-belief-state markers :belief belief)
-               (publish-goal-poses markers (list (make-pose (v 0.5d0 0 0.1d0) (make-identity-rotation))
-                                                 (make-pose (v 0.6d0 0 0.1d0) (make-identity-rotation))))
                ;; Latched topics: a subscriber gets the last array on connecting
-               ;; (which may be an earlier test's), then ours.
+               ;; (which may be an earlier test's), then ours.  The subscriber's
+               ;; connection to our new publication is set up asynchronously
+               ;; (master -> publisherUpdate -> connect), so publish again each
+               ;; half second until both arrays have arrived (a re-publish of a
+               ;; latched array is idempotent), for at most 10 s.
                (flet ((ours-p (l)
                         (and (find-if (lambda (e) (and (eq (car e) :goals)
                                                        (= 3 (length (visualization_msgs-msg:markers (cdr e))))))
                                       l)
                              (find-if (lambda (e) (and (eq (car e) :belief) (%ours-p (cdr e) belief)))
                                       l))))
-                 (is (wait-for (assembly.fluents:fl-funcall #'ours-p got) :timeout 10)))
+                 (is (loop repeat 20
+                           do (publish-belief-state markers :belief belief)
+                              (publish-goal-poses markers (list (make-pose (v 0.5d0 0 0.1d0) (make-identity-rotation))
+                                                                (make-pose (v 0.6d0 0 0.1d0) (make-identity-rotation))))
+                           thereis (wait-for (assembly.fluents:fl-funcall #'ours-p got) :timeout 0.5d0))))
                (let* ((b (cdr (find-if (lambda (e) (and (eq (car e) :belief) (%ours-p (cdr e) belief)))
                                        (value got))))
                       (g (cdr (find-if (lambda (e) (and (eq (car e) :goals)
                                                         (= 3 (length (visualization_msgs-msg:markers (cdr e))))))
                                        (value got))))
-                      (bm (coerce (visualization_msgs-msg:markers b) 'list))
+                      (bm (and b (coerce (visualization_msgs-msg:markers b) 'list)))
                       (cube (find-if (lambda (m) (and (= 1 (visualization_msgs-msg:type m))
                                                       (= 0 (visualization_msgs-msg:action m))))
                                      bm)))
+                 (when (and b g)          ; otherwise the wait above has failed already
                  ;; DELETEALL, the block's cube, its label
                  (is (= 3 (length bm)))
+                 (is (not (null cube)) "no cube marker in ~S" bm)
                  (is (= 3 (visualization_msgs-msg:action (first bm))))
-                 (is (approx= 0.06d0 (geometry_msgs-msg:x (visualization_msgs-msg:scale cube)) 1d-9))
-                 (is (approx= 0d0 (pose-distance (msg->pose (visualization_msgs-msg:pose cube))
-                                                 (assembly.belief:object-pose :block :belief belief))
-                              1d-9))
+                 (when cube
+                   (is (approx= 0.06d0 (geometry_msgs-msg:x (visualization_msgs-msg:scale cube)) 1d-9))
+                   (is (approx= 0d0 (pose-distance (msg->pose (visualization_msgs-msg:pose cube))
+                                                   (assembly.belief:object-pose :block :belief belief))
+                                1d-9)))
                  (is (find "block" bm :key #'visualization_msgs-msg:text :test #'equal))
-                 (is (= 3 (length (visualization_msgs-msg:markers g))))))
+                 (is (= 3 (length (visualization_msgs-msg:markers g)))))))
           (dolist (s subs) (assembly.ros::%unsubscribe s))
           (assembly.belief:destroy-belief-state belief))))))
 
