@@ -54,21 +54,28 @@ books: CLEANED = ENTERED exactly when every entered cleanup ran once."
   ;; thread or in a child: each unwinds, and its cleanup has run exactly once
   ;; when PURSUE returns.
   (with-timeout-and-leak-check (20)
+    ;; The winner waits until the losers are inside their bodies (each sets
+    ;; its own fluent on entry), so they are really blocked or busy when
+    ;; evaporated; in (pursue :won (loser)) the loser may not have started.
     (let ((cleanups (make-counter)) (bodies (make-counter)))
-      (flet ((loser (kind)
+      (flet ((loser (kind entered)
                (guarded (bodies cleanups)
+                 (setf (value entered) t)
                  (ecase kind
                    (:wait (wait-for (never) :timeout 30))
                    (:sleep (sleep 30))
                    (:busy (busy-forever))))))
         (dolist (kind '(:wait :sleep :busy))
-          (let ((t0 (monotonic-seconds)))
-            (is (eq :won (pursue (loser kind) (progn (sleep 0.01) :won))))
-            (is (eq :won (pursue :won (loser kind))))
-            (is (eq :won (pursue (loser kind) (loser kind) (progn (sleep 0.01) :won))))
+          (let ((t0 (monotonic-seconds))
+                (one (make-fluent :value nil)) (none (make-fluent :value nil))
+                (a (make-fluent :value nil)) (b (make-fluent :value nil)))
+            (is (eq :won (pursue (loser kind one) (progn (wait-for one) :won))))
+            (is (eq :won (pursue :won (loser kind none))))
+            (is (eq :won (pursue (loser kind a) (loser kind b)
+                                 (progn (wait-for (fl-and a b)) :won))))
             (is (< (- (monotonic-seconds) t0) 5))))
-        ;; a loser evaporated before it started never ran its body
-        (is (<= 6 (counter-n bodies) 12))
+        ;; 3 + 6 bodies surely entered; the 3 of (pursue :won …) maybe
+        (is (<= 9 (counter-n bodies) 12))
         (is (= (counter-n bodies) (counter-n cleanups)))))))
 
 (test pursue.cancels-quickly
@@ -195,11 +202,17 @@ books: CLEANED = ENTERED exactly when every entered cleanup ran once."
   ;; The losing branch is a PAR whose own first branch has finished and
   ;; which waits for a child blocked forever: it must still be evaporated.
   (with-timeout-and-leak-check (10)
+    ;; The winner waits until the par's blocked child is inside its body.
     (let ((cleanups (make-counter)) (bodies (make-counter)))
-      (is (eq :winner (pursue (par :quick (guarded (bodies cleanups) (wait-for (never))))
-                              (progn (sleep 0.02) :winner))))
-      (is (eq :winner (pursue (progn (sleep 0.02) :winner)
-                              (par :quick (guarded (bodies cleanups) (wait-for (never)))))))
+      (let ((in (make-fluent :value nil)))
+        (is (eq :winner (pursue (par :quick (guarded (bodies cleanups)
+                                              (setf (value in) t) (wait-for (never))))
+                                (progn (wait-for in) :winner)))))
+      (let ((in (make-fluent :value nil)))
+        (is (eq :winner (pursue (progn (wait-for in) :winner)
+                                (par :quick (guarded (bodies cleanups)
+                                              (setf (value in) t) (wait-for (never))))))))
+      (is (= 2 (counter-n bodies)))
       (is (= (counter-n bodies) (counter-n cleanups))))))
 
 (test pursue.stress-20k-cycles
